@@ -4,10 +4,12 @@ Each segment is a capsule (end points ``a``, ``b`` and a ``radius``) fixed in on
 body, listed in ``models/irb140/segments.yaml``. The safety LP needs, for the
 current configuration, the end points in world ``r_a, r_b`` and their
 translational Jacobians ``J_a, J_b`` (with respect to qdot). ``SegmentKinematics``
-computes them with the MultibodyPlant, one positions call and one Jacobian call
-per body (all points of a body at once), into preallocated index maps.
+computes them from the plant's kinematic tree compiled into numpy (`hrc_drake.robot.chain`,
+checked against the plant when built), or, for a tree the compiled chain does not read,
+with the MultibodyPlant itself: one positions call and one Jacobian call per body.
 """
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +19,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
 
 from hrc_drake.paths import model_file
+from hrc_drake.robot.chain import UnsupportedJoint, compile_chain
 from hrc_drake.robot.irb140 import TCP_FRAME
 
 SEGMENTS_FILE = "irb140/segments.yaml"
@@ -76,7 +79,10 @@ class SegmentKinematics:
     ``plant`` must be finalized. With ``model_instance`` given, ``q`` holds that
     instance's positions only and the Jacobian columns are its velocities (the
     robot's joints are revolute, so qdot = v); otherwise ``q`` is every position
-    of the plant. One internal context is created here and reused by every call.
+    of the plant. ``compiled`` tells whether the numpy chain is used (it is whenever the
+    joints upstream of the segments are revolute, prismatic or welds and the chain matches
+    the plant at test configurations); otherwise one internal context is reused by every
+    call.
     """
 
     def __init__(
@@ -126,16 +132,42 @@ class SegmentKinematics:
         self._order = np.argsort(np.concatenate([rows for _, rows in groups.values()]))
         self._tcp = self._frame(tcp_frame)
         self._origin = np.zeros((3, 1))
+        self._chain = self._compiled_chain(segments)
+        self.compiled = self._chain is not None
 
     def _frame(self, name: str):
         if self._instance is None:
             return self._plant.GetFrameByName(name)
         return self._plant.GetFrameByName(name, self._instance)
 
-    def _set(self, q) -> None:
+    def _compiled_chain(self, segments: list[SegmentSpec]):
+        """The numpy chain of the points [a_0..a_{m-1}, b_0..b_{m-1}, tcp], or None when the
+        tree is not one it reads or it disagrees with the plant (by 1e-9) at test
+        configurations."""
+        points = ([(self._frame(s.frame), s.a) for s in segments]
+                  + [(self._frame(s.frame), s.b) for s in segments] + [(self._tcp, [0, 0, 0])])
+        try:
+            chain = compile_chain(self._plant, points, self._instance)
+        except UnsupportedJoint:
+            return None
+        rng = np.random.default_rng(0)
+        for q in [np.zeros(self.num_positions), *rng.uniform(-3, 3, (3, self.num_positions))]:
+            positions, jacobian = chain.evaluate(q)
+            r_a, r_b, J_a, J_b = self._evaluate_plant(q)
+            tcp = (self._tcp_position_plant(q), self._tcp_jacobian_plant(q))
+            expected = (np.vstack([r_a, r_b, tcp[0]]), np.concatenate([J_a, J_b, tcp[1][None]]))
+            if not (np.allclose(positions, expected[0], rtol=0.0, atol=1e-9)
+                    and np.allclose(jacobian, expected[1], rtol=0.0, atol=1e-9)):
+                return None
+        return chain
+
+    def _checked(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
-        if q.shape != (self.num_positions,) or not np.isfinite(q.sum()):
+        if q.shape != (self.num_positions,) or not math.isfinite(sum(q.tolist())):
             raise ValueError(f"q must be {self.num_positions} finite numbers, got {q!r}")
+        return q
+
+    def _set(self, q: np.ndarray) -> None:
         if self._instance is None:
             self._plant.SetPositions(self._context, q)
         else:
@@ -143,6 +175,28 @@ class SegmentKinematics:
 
     def evaluate(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(r_a (m,3), r_b (m,3), J_a (m,3,n), J_b (m,3,n))`` at configuration ``q``."""
+        q = self._checked(q)
+        if self._chain is None:
+            return self._evaluate_plant(q)
+        positions, jacobians = self._chain.evaluate(q)
+        m = len(self.names)
+        return positions[:m], positions[m:-1], jacobians[:m], jacobians[m:-1]
+
+    def tcp_position(self, q) -> np.ndarray:
+        """Position of the tool centre point in world (3,)."""
+        q = self._checked(q)
+        if self._chain is None:
+            return self._tcp_position_plant(q)
+        return self._chain.evaluate(q)[0][-1]
+
+    def tcp_jacobian(self, q) -> np.ndarray:
+        """Translational Jacobian of the tool centre point (3, n)."""
+        q = self._checked(q)
+        if self._chain is None:
+            return self._tcp_jacobian_plant(q)
+        return self._chain.evaluate(q)[1][-1]
+
+    def _evaluate_plant(self, q: np.ndarray):
         self._set(q)
         plant, context, world, count = self._plant, self._context, self._world, len(self.names)
         positions = np.concatenate(
@@ -163,15 +217,13 @@ class SegmentKinematics:
         jacobians = jacobians.reshape(2 * count, 3, -1)[self._order]
         return positions[:count], positions[count:], jacobians[:count], jacobians[count:]
 
-    def tcp_position(self, q) -> np.ndarray:
-        """Position of the tool centre point in world (3,)."""
+    def _tcp_position_plant(self, q: np.ndarray) -> np.ndarray:
         self._set(q)
         return self._plant.CalcPointsPositions(self._context, self._tcp, self._origin, self._world)[
             :, 0
         ]
 
-    def tcp_jacobian(self, q) -> np.ndarray:
-        """Translational Jacobian of the tool centre point (3, n)."""
+    def _tcp_jacobian_plant(self, q: np.ndarray) -> np.ndarray:
         self._set(q)
         jacobian = self._plant.CalcJacobianTranslationalVelocity(
             self._context, JacobianWrtVariable.kV, self._tcp, self._origin, self._world, self._world
