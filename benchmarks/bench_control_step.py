@@ -19,7 +19,7 @@ from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.safety import DEFAULT_BACKEND, SOLVERS, PreparedObstacles, SpeedScalingSolver
-from hrc_drake.safety.lp import ClpScalingLp, ScalingLpCache
+from hrc_drake.safety.lp import ClpScalingLp
 
 STEPS = 2000
 TS = 0.5
@@ -93,15 +93,16 @@ def main() -> None:
     rows = 2 * m * 7
     a = rng.normal(size=rows)
     d = rng.uniform(0.0, 0.1, size=rows)
-    cache, updated, rebuilt = ScalingLpCache(), [], []
+    program, updated, rebuilt = ClpScalingLp(), [], []
     for _ in range(STEPS // 2):
         begin = time.perf_counter()
-        cache.solve(a, d)
+        program.solve(a, d)
         updated.append(time.perf_counter() - begin)
         begin = time.perf_counter()
-        ClpScalingLp(rows).solve(a, d)
+        ClpScalingLp().solve(a, d)
         rebuilt.append(time.perf_counter() - begin)
-    print(f"Clp LP alone, {rows} rows: updated {percentiles(updated)}; "
+    print(f"Clp LP alone, {rows} rows ({program.rows} can bind): updated "
+          f"{percentiles(updated)}; "
           f"rebuilt {percentiles(rebuilt)}")
 
 

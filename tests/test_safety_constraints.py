@@ -6,6 +6,7 @@ import pytest
 from hrc_drake.safety.constraints import (
     constraint_matrix,
     endpoint_velocities,
+    offset_selection,
     pair_coefficients,
     right_hand_side,
     vertex_coefficients,
@@ -51,11 +52,24 @@ def test_pair_reduction_keeps_the_largest_row_of_each_type():
     r_a, r_b, J_a, J_b, qdot, vertices = random_link(0)
     v_a, v_b = endpoint_velocities(J_a, J_b, qdot)
     starts = np.array([0, 2, 7])  # polytopes of 2, 5 and 2 vertices
-    reduced = pair_coefficients(r_a, r_b, v_a, v_b, vertices.T, starts, 0.5)
+    reduced = pair_coefficients(np.concatenate([r_a, r_b]), 0.5 * np.concatenate([v_a, v_b]),
+                                vertices.T, starts).reshape(2, len(r_a), -1)
     full = vertex_coefficients(r_a, r_b, v_a, v_b, vertices, 0.5)
     for j, (begin, end) in enumerate(zip(starts, [2, 7, 9], strict=True)):
         np.testing.assert_allclose(reduced[:, :, j], full[:, :, begin:end].max(axis=2),
                                    atol=1e-12)
+
+
+@pytest.mark.parametrize("m", [1, 2, 5])
+def test_offset_selection_gives_the_vertex_free_parts_of_the_rows(m):
+    rng = np.random.default_rng(m)
+    r_a, r_b, v_a, v_b = rng.normal(size=(4, m, 3))
+    ends, velocities = np.concatenate([r_a, r_b]), np.concatenate([v_a, v_b])
+    offsets = offset_selection(m) @ (ends @ velocities.T).ravel()
+    np.testing.assert_allclose(offsets[:m], np.sum(r_a * v_a, axis=1), atol=1e-12)
+    np.testing.assert_allclose(offsets[m:], np.sum(r_a * v_b + (r_b - r_a) * v_a, axis=1),
+                               atol=1e-12)
+    assert not offset_selection(m).flags.writeable
 
 
 def test_right_hand_side_is_squared_free_distance():

@@ -104,8 +104,8 @@ def test_large_polytopes_agree_across_backends():
                 r_a = rng.normal(size=3) * 0.4
                 r_b = r_a + rng.normal(size=3) * 0.3
                 expected = distance_module._gjk_distance_numpy(r_a, r_b, vertices)
-                assert prepared.distance(pool, 0, 0, r_a, r_b) == pytest.approx(expected,
-                                                                                abs=EXACT)
+                assert prepared.distance(pool, 0, 0, np.stack([r_a, r_b])) == pytest.approx(
+                    expected, abs=EXACT)
 
 
 def test_numpy_gjk_against_reference_on_a_hull():
@@ -122,14 +122,19 @@ def test_coal_answers_are_checked():
     """A coal answer whose separating axis does not confirm it is not used."""
     if "coal" not in BACKENDS:
         pytest.skip("coal is not installed")
-    r_a, r_b = np.zeros(3), np.array([0.0, 0.0, 1.0])
+    ends = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     vertices = UNIT_CUBE + [2.0, 0.0, 0.0]
+    certify = distance_module._certified_distance
+    x = np.array([1.0, 0.0, 0.0])
     for claim in (1.5, 2.5):  # the bound along x is 2
-        assert distance_module._certified_distance(claim, np.zeros(3), np.array([claim, 0, 0]),
-                                                   r_a, r_b, vertices) is None
-    right = distance_module._certified_distance(2.0, np.zeros(3), np.array([2.0, 0, 0]),
-                                                r_a, r_b, vertices)
-    assert right == pytest.approx(2.0, abs=EXACT)
+        assert certify(claim, x, ends, vertices) is None
+    assert certify(2.0, x, ends, vertices) == pytest.approx(2.0, abs=EXACT)
+    assert certify(2.0, 3.0 * x, ends, vertices) == pytest.approx(2.0, abs=EXACT)  # any length
+    tilted = np.array([1.0, 0.0, 0.1])  # a valid but weaker axis: 2 is not confirmed
+    assert certify(2.0, tilted, ends, vertices) is None
+    for broken in (np.zeros(3), np.full(3, np.nan)):
+        assert certify(2.0, broken, ends, vertices) is None
+    assert certify(0.0, np.full(3, np.nan), ends, vertices) == 0.0  # touching
 
 
 def test_numpy_backend_is_used_without_coal(monkeypatch):
@@ -137,8 +142,8 @@ def test_numpy_backend_is_used_without_coal(monkeypatch):
     monkeypatch.setattr(distance_module, "DEFAULT_BACKEND", "numpy")
     prepared = distance_module.PreparedObstacles([UNIT_CUBE])
     assert prepared.backend == "numpy" and prepared.make_segment_pool(1) is None
-    assert prepared.distance(None, 0, 0, np.array([2.0, 0.5, 0.5]),
-                             np.array([3.0, 0.5, 0.5])) == pytest.approx(1.0, abs=EXACT)
+    assert prepared.distance(None, 0, 0, np.array([[2.0, 0.5, 0.5], [3.0, 0.5, 0.5]])
+                             ) == pytest.approx(1.0, abs=EXACT)
     with pytest.raises(ValueError, match="backend"):
         distance_module.segment_polytope_distance([0, 0, 0], [1, 0, 0], UNIT_CUBE, "coal")
 

@@ -9,13 +9,12 @@ from hypothesis import strategies as st
 from hrc_drake.safety import lp
 from hrc_drake.safety.lp import (
     ClpScalingLp,
-    ScalingLpCache,
     normalised_bounds,
     solve_closed_form,
     solve_scaling_lp,
 )
 
-CACHE = ScalingLpCache()
+PROGRAM = ClpScalingLp()  # one program for every row count: its rows are resized
 
 
 def random_rows(seed, count):
@@ -33,7 +32,7 @@ def random_rows(seed, count):
 def test_clp_agrees_with_the_closed_form(seed, count, upper):
     a, d = random_rows(seed, count)
     exact = solve_closed_form(a, d, upper)
-    clp = CACHE.solve(a, d, upper)
+    clp = PROGRAM.solve(a, d, upper)
     assert exact.status == clp.status == "ok"
     assert clp.delta == pytest.approx(exact.delta, abs=1e-9)
     assert 0.0 <= clp.delta <= upper
@@ -83,16 +82,27 @@ def test_rows_are_normalised():
     np.testing.assert_allclose(bounds, [0.1, 0.25, 2.0, 2.0, 2.0])  # 2: cannot bind
 
 
-def test_program_size_changes_rebuild_and_zero_rows_are_refused():
-    with pytest.raises(ValueError, match="zero-row"):
-        ClpScalingLp(0)
-    cache = ScalingLpCache()
-    for count in (3, 5, 3, 1, 0):
+def test_the_program_holds_the_rows_that_can_bind_and_never_zero_rows():
+    program = ClpScalingLp()
+    a = np.array([1.0, 2.0, -1.0, 4.0, 0.0, 1.0])
+    d = np.array([0.5, 0.5, 0.1, 8.0, 0.0, 0.9])  # bounds 0.5, 0.25, -, 2, -, 0.9
+    for upper, rows, delta, row in ((1.0, 3, 0.25, 1), (0.6, 2, 0.25, 1), (0.2, 1, 0.2, None),
+                                    (0.0, 1, 0.0, None)):
+        solution = program.solve(a, d, upper)
+        assert program.rows == rows  # 0.2 and 0: none can bind, the padding row 0 delta <= 1
+        assert solution.delta == pytest.approx(delta, abs=1e-12)
+        assert solution.binding_row == row
+    # Growing, shrinking and emptying the row block keeps answering exactly.
+    for count in (3, 50, 3, 1, 0, 120, 2):
         a, d = random_rows(count, count)
-        assert cache.solve(a, d).delta == pytest.approx(solve_closed_form(a, d).delta,
-                                                        abs=1e-9)
-    with pytest.raises(ValueError, match="rows given"):
-        ClpScalingLp(2).solve(np.ones(3), np.ones(3))
+        assert program.solve(a, d).delta == pytest.approx(solve_closed_form(a, d).delta,
+                                                          abs=1e-9)
+
+
+def test_normalised_bounds_that_are_nan_or_negative_give_zero():
+    for bounds in ([0.5, np.nan], [-0.1, 0.5]):
+        solution = ClpScalingLp().solve_normalised(np.array(bounds))
+        assert solution.delta == 0.0 and "NaN" in solution.status
 
 
 class FakeResult:
@@ -135,7 +145,7 @@ class FakeSolver:
     ],
 )
 def test_solver_failures_give_zero(solver):
-    program = ClpScalingLp(1)
+    program = ClpScalingLp()
     program._solver = solver
     solution = program.solve(np.array([1.0]), np.array([0.5]))
     assert solution.delta == 0.0 and solution.status != "ok"

@@ -18,6 +18,7 @@ from hrc_drake.safety import (
     speed_scaling,
 )
 from hrc_drake.safety.constraints import constraint_matrix, right_hand_side
+from hrc_drake.safety.scaling import free_distance_lower_bounds
 
 TS = 0.5
 
@@ -275,3 +276,43 @@ def test_rise_limit():
     assert rise_limit(0.999, 2.0, 0.004) == 1.0
     assert rise_limit(0.3, 0.0, 0.004) == 1.0  # off
     assert rise_limit(np.nan, 2.0, 0.004) == pytest.approx(0.008)
+
+
+@settings(**CASES)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_free_distance_lower_bounds_are_lower_bounds(seed):
+    rng = np.random.default_rng(seed)
+    r_a, r_b, _, _, clearance, _ = rigid_segments(rng)
+    polytopes = random_polytopes(rng, count=4, spread=1.0)
+    prepared = PreparedObstacles(polytopes)
+    low = free_distance_lower_bounds(np.concatenate([r_a, r_b]), clearance, prepared)
+    exact = prepared.distances(r_a, r_b) - clearance[:, None]
+    assert low.shape == exact.shape == (3, 4)
+    assert np.all(low <= exact + 1e-12)
+
+
+def test_free_distance_lower_bounds_are_tight_for_separated_shapes():
+    segment = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.5]])
+    cube = np.array([[x, y, z] for x in (1.0, 1.4) for y in (-0.2, 0.2) for z in (0.0, 0.4)])
+    low = free_distance_lower_bounds(segment, np.array([0.1]), PreparedObstacles([cube]))
+    assert 0.9 - 0.06 <= low[0, 0] <= 0.9  # distance 1 within 6 %: the axes are 96
+
+
+def test_only_pairs_that_can_matter_get_exact_distances(monkeypatch):
+    """A far polytope next to a near one: its lower bound settles it, no exact query."""
+    queried = []
+    distance = PreparedObstacles.distance
+
+    def counted(self, pool, segment, polytope, ends):
+        queried.append((segment, polytope))
+        return distance(self, pool, segment, polytope, ends)
+
+    monkeypatch.setattr(PreparedObstacles, "distance", counted)
+    link = translating_link([1.0, 0.0, 0.0])
+    near = np.array([[0.4, 0.0, z] for z in (0.0, 0.3)])
+    far = np.array([[8.0, 0.0, z] for z in (0.0, 0.3)])
+    for solver in SOLVERS:
+        queried.clear()
+        result = speed_scaling(*link, [far, near], TS, solver=solver)
+        assert result.binding == (0, 1) and 0.0 < result.delta < 1.0
+        assert {polytope for _, polytope in queried} == {1}

@@ -20,6 +20,8 @@ two (an exact reduction, paper-notes Sec. II-III).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 
@@ -52,19 +54,36 @@ def vertex_coefficients(r_a: np.ndarray, r_b: np.ndarray, v_a: np.ndarray, v_b: 
     return Ts * np.stack([first, second])
 
 
-def pair_coefficients(r_a: np.ndarray, r_b: np.ndarray, v_a: np.ndarray, v_b: np.ndarray,
-                      vertices_t: np.ndarray, starts: np.ndarray, Ts: float) -> np.ndarray:
-    """The largest coefficient of each row type per segment-polytope pair: (2, m, P).
+@lru_cache(maxsize=16)
+def offset_selection(m: int) -> np.ndarray:
+    """The (2m, 4m^2) matrix that maps the flattened Gram matrix ``ends @ velocities.T`` of
+    the stacked end points ``[r_a; r_b]`` and velocities ``[v_a; v_b]`` to the vertex-free
+    parts of the rows: ``r_a . v_a`` (first type) and ``r_a . v_b + (r_b - r_a) . v_a``
+    (second type), per segment. One product instead of six small array operations."""
+    selection = np.zeros((2 * m, 2 * m, 2 * m))
+    for i in range(m):
+        selection[i, i, i] = 1.0
+        selection[m + i, i, m + i] = 1.0
+        selection[m + i, m + i, i] = 1.0
+        selection[m + i, i, i] = -1.0
+    selection = selection.reshape(2 * m, -1)
+    selection.flags.writeable = False
+    return selection
 
-    ``vertices_t`` (3, N) are the stacked vertices of P polytopes (transposed), polytope j
-    starting at column ``starts[j]`` (each non-empty). Same rows as `vertex_coefficients`,
-    reduced before the per-segment offsets are subtracted (they do not depend on the
-    vertex)."""
-    m = r_a.shape[0]
-    peak = np.maximum.reduceat(np.concatenate([v_a, v_b]) @ vertices_t, starts, axis=1)
-    offset = np.concatenate([(r_a * v_a).sum(axis=1),
-                             (r_a * v_b + (r_b - r_a) * v_a).sum(axis=1)])
-    return (Ts * (peak - offset[:, None])).reshape(2, m, -1)
+
+def pair_coefficients(ends: np.ndarray, velocities: np.ndarray, vertices_t: np.ndarray,
+                      starts: np.ndarray) -> np.ndarray:
+    """The largest coefficient of each row type per segment-polytope pair: (2m, P), the
+    first type in rows 0..m-1, the second in rows m..2m-1.
+
+    ``ends`` (2m, 3) are ``[r_a; r_b]``, ``velocities`` (2m, 3) ``Ts [v_a; v_b]`` (the rows'
+    ``Ts`` folded in), ``vertices_t`` (3, N) the stacked vertices of P polytopes
+    (transposed), polytope j starting at column ``starts[j]`` (each non-empty). Same rows as
+    `vertex_coefficients`, reduced before the per-segment offsets are subtracted (they do
+    not depend on the vertex)."""
+    peak = np.maximum.reduceat(velocities.dot(vertices_t), starts, axis=1)
+    offsets = offset_selection(len(ends) // 2).dot(ends.dot(velocities.T).ravel())
+    return peak - offsets[:, None]
 
 
 def right_hand_side(distance, clearance) -> np.ndarray:

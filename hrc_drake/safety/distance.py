@@ -18,6 +18,7 @@ vertices, bounding spheres and the backend's shape objects.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from itertools import combinations
 
@@ -43,6 +44,8 @@ def _sphere_directions(count: int) -> np.ndarray:
 
 #: Fixed axes of the outer k-DOP bound of each polytope (`PreparedObstacles.support`).
 DIRECTIONS = _sphere_directions(96)
+DIRECTIONS_T = np.ascontiguousarray(DIRECTIONS.T)
+DIRECTIONS.flags.writeable = DIRECTIONS_T.flags.writeable = False
 
 # Below this distance (m) two sets are taken as touching.
 _TOUCH = 1e-12
@@ -225,27 +228,33 @@ class _CoalSegments:
         self.request = _coal.DistanceRequest()
         self.identity = _coal.Transform3s()
 
-    def claim(self, index: int, r_a: np.ndarray, r_b: np.ndarray, convex, result):
-        """coal's distance and nearest points (on the segment, on the polytope). ``result``
-        must be used with this one polytope only: coal keeps a support-vertex hint in it."""
-        view = self.views[index]
-        view[0] = r_a
-        view[1] = r_b
+    def claim(self, index: int, ends: np.ndarray, convex, result) -> tuple[float, np.ndarray]:
+        """coal's distance between segment ``index`` at ``ends`` ([r_a, r_b], (2, 3)) and
+        ``convex``, and its unit direction from the segment to the polytope. ``result`` must
+        be used with this one polytope only: coal keeps a support-vertex hint in it."""
+        self.views[index][:] = ends
         result.clear()  # a result keeps the smallest distance it has seen
         value = _coal.distance(self.shapes[index], self.identity, convex, self.identity,
                                self.request, result)
-        return float(value), result.getNearestPoint1(), result.getNearestPoint2()
+        return value, result.normal
 
 
-def _certified_distance(claim: float, on_segment: np.ndarray, on_polytope: np.ndarray,
-                        r_a: np.ndarray, r_b: np.ndarray, vertices: np.ndarray) -> float | None:
-    """Check a claimed distance: the separation of segment and vertices along the claimed
-    direction is a lower bound on the true distance (separating axis); accept the claim when
-    that bound meets it (to 1e-10). Returns the bound (never above the truth) or None."""
+def _certified_distance(claim: float, normal: np.ndarray, ends: np.ndarray,
+                        vertices: np.ndarray) -> float | None:
+    """Check a claimed distance: the separation of the segment ``ends`` and ``vertices``
+    along ``normal`` is a lower bound on the true distance (separating axis); accept the
+    claim when that bound meets it (to 1e-10). Returns the bound (never above the truth) or
+    None. Costs one product with the vertices; the rest is plain floats."""
     if claim <= _TOUCH:
         return 0.0  # overlap or contact: 0 is never unsafe
-    axis = (on_polytope - on_segment) / claim
-    bound = float(vertices.dot(axis).min()) - max(float(r_a.dot(axis)), float(r_b.dot(axis)))
+    nx, ny, nz = normal.tolist()
+    norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+    if not norm > 0.0:  # no direction, or NaN
+        return None
+    (ax, ay, az), (bx, by, bz) = ends.tolist()
+    along = vertices.dot(normal)
+    bound = (float(along[along.argmin()])
+             - max(ax * nx + ay * ny + az * nz, bx * nx + by * ny + bz * nz)) / norm
     return max(bound, 0.0) if abs(bound - claim) <= 1e-10 * max(1.0, claim) else None
 
 
@@ -265,7 +274,8 @@ def segment_polytope_distance(r_a, r_b, vertices, backend: str | None = None) ->
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     if backend == "numpy":
         return _gjk_distance_numpy(r_a, r_b, points)
-    return PreparedObstacles([points], "coal").distance(_CoalSegments(1), 0, 0, r_a, r_b)
+    return PreparedObstacles([points], "coal").distance(_CoalSegments(1), 0, 0,
+                                                       np.stack([r_a, r_b]))
 
 
 # ----------------------------------------------------------------------------- prepared
@@ -299,7 +309,7 @@ class PreparedObstacles:
             if arrays and self.finite else np.zeros((self.count, len(DIRECTIONS))))
         # coal shapes are built on first use: pruning leaves most polytopes without one.
         self._coal_shapes: dict[int, object] = {}
-        self._coal_results: dict[tuple[int, int], object] = {}
+        self._coal_results: dict[int, object] = {}  # by segment * count + polytope
         self._use_coal = self.backend == "coal" and self.finite
         #: How often a coal answer failed its check and the numpy GJK answered instead.
         self.uncertified = 0
@@ -320,29 +330,30 @@ class PreparedObstacles:
         if not (self.finite and np.all(np.isfinite(r_a)) and np.all(np.isfinite(r_b))):
             raise ValueError("distances: non-finite input")
         pool = self.make_segment_pool(len(r_a))
-        return np.array([[self.distance(pool, i, j, r_a[i], r_b[i]) for j in range(self.count)]
+        ends = np.stack([r_a, r_b], axis=1)
+        return np.array([[self.distance(pool, i, j, ends[i]) for j in range(self.count)]
                          for i in range(len(r_a))]).reshape(len(r_a), self.count)
 
-    def distance(self, pool, segment: int, polytope: int, r_a: np.ndarray,
-                 r_b: np.ndarray) -> float:
-        """Exact distance between segment ``segment`` at [r_a, r_b] and one polytope.
+    def distance(self, pool, segment: int, polytope: int, ends: np.ndarray) -> float:
+        """Exact distance between segment ``segment`` at ``ends`` ([r_a, r_b], (2, 3)) and
+        one polytope.
 
         With coal, its answer is checked (`_certified_distance`); an answer that fails the
         check is replaced by the numpy GJK's."""
         vertices = self.vertex_arrays[polytope]
         shape = None
         if self._use_coal and pool is not None:
-            if polytope not in self._coal_shapes:
-                self._coal_shapes[polytope] = _coal_polytope(vertices)
-            shape = self._coal_shapes[polytope]
+            shape = self._coal_shapes.get(polytope, False)
+            if shape is False:
+                shape = self._coal_shapes[polytope] = _coal_polytope(vertices)
         if shape is not None:
-            key = (segment, polytope)
+            key = segment * self.count + polytope
             result = self._coal_results.get(key)
             if result is None:
                 result = self._coal_results[key] = _coal.DistanceResult()
-            claim, on_segment, on_polytope = pool.claim(segment, r_a, r_b, shape, result)
-            certified = _certified_distance(claim, on_segment, on_polytope, r_a, r_b, vertices)
+            claim, normal = pool.claim(segment, ends, shape, result)
+            certified = _certified_distance(claim, normal, ends, vertices)
             if certified is not None:
                 return certified
             self.uncertified += 1
-        return _gjk_distance_numpy(r_a, r_b, vertices)
+        return _gjk_distance_numpy(ends[0], ends[1], vertices)

@@ -3,13 +3,16 @@
 ``upper`` is 1, or lower when the rise of delta is rate-limited (Sec. V, smooth
 resumption). Two solvers:
 
-- "clp": a pydrake `MathematicalProgram` solved by `ClpSolver`. The program is
-  built once per row count and its coefficients updated every step. Rows are
+- "clp": a pydrake `MathematicalProgram` solved by `ClpSolver`, built once; each
+  solve updates its rows and, when it changed, the bound on delta. Rows are
   normalised first (Clarabel and friends lose coefficients near 1e-12): a row
   with ``a_i > 0`` becomes ``delta <= d_i / a_i`` (capped at 2, above any bound
-  on delta); a row with ``a_i <= 0`` (moving away) can never bind and becomes
-  the padding row ``0 delta <= 1``. The row block keeps its size: Drake drops a
-  constraint added with zero rows, and later updates would then do nothing.
+  on delta); a row with ``a_i <= 0`` (moving away) can never bind. The program
+  holds the rows that can bind, those with ``d_i / a_i < upper`` (the others are
+  implied by ``delta <= upper``; Clp's time grows with the row count, ~0.6 us a
+  row here), and never zero rows: Drake drops a constraint added with zero rows,
+  and later updates would then do nothing, so with no such row it holds the
+  padding row ``0 delta <= 1``.
 - "closed_form": ``delta = clip(min over a_i > 0 of d_i / a_i, 0, upper)``, the exact
   solution of the one-variable LP.
 
@@ -20,6 +23,7 @@ delta = 0 is always feasible (d_i >= 0), so 0 is never wrong, only slow.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +35,8 @@ _SOLVED = SolutionResult.kSolutionFound
 _INACTIVE = 2.0
 # Slack allowed on the solver's answer before it is refused.
 _TOLERANCE = 1e-9
+# The row 0 delta <= 1: what the program holds when no row can bind.
+_PADDING = (np.zeros((1, 1)), np.full(1, -np.inf), np.ones(1))
 
 
 @dataclass(frozen=True)
@@ -82,26 +88,25 @@ def solve_closed_form(a: np.ndarray, d: np.ndarray, upper: float = 1.0) -> LpSol
 
 
 class ClpScalingLp:
-    """The LP (25) as a `MathematicalProgram` for ``rows`` rows, built once, its bounds and
-    coefficients updated per solve. Use `ScalingLpCache` to get one per row count."""
+    """The LP (25) as a `MathematicalProgram`, built once; every solve sets its rows to
+    those that can bind (resized with ``UpdateCoefficients``, at least one row)."""
 
-    def __init__(self, rows: int):
+    def __init__(self):
         from pydrake.solvers import ClpSolver, MathematicalProgram
 
-        if rows < 1:
-            raise ValueError(f"rows must be >= 1 (a zero-row constraint is dropped), got {rows}")
-        self.rows = rows
         self._program = MathematicalProgram()
         self._delta = self._program.NewContinuousVariables(1, "delta")
         self._program.AddLinearCost(np.array([-1.0]), 0.0, self._delta)
-        self._box = self._program.AddBoundingBoxConstraint(0.0, 1.0, self._delta)
-        self._rows = self._program.AddLinearConstraint(
-            np.zeros((rows, 1)), np.full(rows, -np.inf), np.ones(rows), self._delta)
+        self._box = self._program.AddBoundingBoxConstraint(0.0, 1.0, self._delta).evaluator()
+        self._upper = 1.0
+        self._rows = self._program.AddLinearConstraint(*_PADDING, self._delta).evaluator()
         self._solver = ClpSolver()
         if not self._solver.available():
             raise RuntimeError("ClpSolver is not available in this pydrake build")
-        self._a = np.zeros((rows, 1))
-        self._lower = np.full(rows, -np.inf)
+        self._ones = np.ones((0, 1))
+        self._lower = np.full(0, -np.inf)
+        #: The number of rows the program held at the last solve (a padding row counts).
+        self.rows = 1
 
     def solve(self, a: np.ndarray, d: np.ndarray, upper: float = 1.0) -> LpSolution:
         a, d = np.asarray(a, dtype=float), np.asarray(d, dtype=float)
@@ -111,59 +116,52 @@ class ClpScalingLp:
         return self.solve_normalised(normalised_bounds(a, d), upper)
 
     def solve_normalised(self, bounds: np.ndarray, upper: float = 1.0) -> LpSolution:
-        """The LP for rows already normalised to ``delta <= bounds`` (`normalised_bounds`:
-        finite, in [0, 2]); the hot path of `SpeedScalingSolver`."""
-        if bounds.size > self.rows:
-            raise ValueError(f"{bounds.size} rows given to an LP of {self.rows}")
+        """The LP for rows already normalised to ``delta <= bounds`` (>= 0; inf for a row
+        that cannot bind, as is any at or above ``upper``); the hot path of
+        `SpeedScalingSolver`."""
         upper = min(max(float(upper), 0.0), 1.0)
-        active = bounds < _INACTIVE
-        self._a[: bounds.size, 0] = active
-        self._a[bounds.size:, 0] = 0.0
-        ub = np.ones(self.rows)
-        ub[: bounds.size] = np.where(active, bounds, 1.0)
+        if bounds.size and not bounds[bounds.argmin()] >= 0.0:  # argmin finds a NaN too
+            return LpSolution(0.0, None, "normalised bounds negative or NaN")
+        kept = np.flatnonzero(bounds < upper)  # the others are implied by delta <= upper
+        tight = bounds[kept]
+        count = tight.size
+        if count > self._ones.shape[0]:
+            self._ones = np.ones((2 * count, 1))
+            self._lower = np.full(2 * count, -np.inf)
         try:
-            self._rows.evaluator().UpdateCoefficients(self._a, self._lower, ub)
-            self._box.evaluator().set_bounds(np.zeros(1), np.array([upper]))
+            if count:
+                self._rows.UpdateCoefficients(self._ones[:count], self._lower[:count], tight)
+            else:
+                self._rows.UpdateCoefficients(*_PADDING)
+            self.rows = max(count, 1)
+            if upper != self._upper:
+                self._box.set_bounds(np.zeros(1), np.array([upper]))
+                self._upper = upper
             result = self._solver.Solve(self._program)
             if not result.is_success() or result.get_solution_result() != _SOLVED:
                 return LpSolution(0.0, None, f"solver status {result.get_solution_result()}")
             delta = float(result.GetSolution()[0])
         except Exception as error:  # any solver trouble ends at 0
             return LpSolution(0.0, None, f"solver error: {error}")
-        tightest = float(bounds.min()) if bounds.size else upper
-        if not np.isfinite(delta) or delta < -_TOLERANCE or delta > upper + _TOLERANCE:
+        row = int(tight.argmin()) if count else -1
+        tightest = float(tight[row]) if count else upper
+        if not math.isfinite(delta) or delta < -_TOLERANCE or delta > upper + _TOLERANCE:
             return LpSolution(0.0, None, f"solver returned delta = {delta!r}")
         if delta > tightest + _TOLERANCE:
             return LpSolution(0.0, None, f"solver returned delta = {delta!r} breaking a row")
         # Project onto the feasible set: Clp may overshoot a row by its tolerance (1e-12).
-        delta = min(max(delta, 0.0), upper, tightest)
-        return LpSolution(delta, _binding(bounds, delta, upper), "ok")
-
-
-class ScalingLpCache:
-    """One `ClpScalingLp` per row count, so a change of the occupancy size rebuilds the
-    program once and later steps only update it."""
-
-    def __init__(self):
-        self._programs: dict[int, ClpScalingLp] = {}
-
-    def program(self, rows: int) -> ClpScalingLp:
-        rows = max(1, int(rows))
-        program = self._programs.get(rows)
-        if program is None:
-            program = self._programs[rows] = ClpScalingLp(rows)
-        return program
-
-    def solve(self, a: np.ndarray, d: np.ndarray, upper: float = 1.0) -> LpSolution:
-        return self.program(np.size(a)).solve(a, d, upper)
+        delta = min(max(delta, 0.0), tightest)
+        binding = int(kept[row]) if count and tightest <= delta + _TOLERANCE else None
+        return LpSolution(delta, binding, "ok")
 
 
 def solve_scaling_lp(a, d, upper: float = 1.0, solver: str = "clp",
-                     cache: ScalingLpCache | None = None) -> LpSolution:
-    """Solve the LP (25) with ``solver`` ("clp" or "closed_form")."""
+                     program: ClpScalingLp | None = None) -> LpSolution:
+    """Solve the LP (25) with ``solver`` ("clp" or "closed_form"); ``program`` reuses a
+    `ClpScalingLp`."""
     if solver == "closed_form":
         return solve_closed_form(a, d, upper)
     if solver == "clp":
-        return (cache or ScalingLpCache()).solve(np.asarray(a, dtype=float),
+        return (program or ClpScalingLp()).solve(np.asarray(a, dtype=float),
                                                  np.asarray(d, dtype=float), upper)
     raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")

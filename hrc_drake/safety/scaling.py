@@ -1,27 +1,29 @@
 """One control step of the speed scaling: distances, rows, LP; and the hysteresis.
 
-`SpeedScalingSolver` is the hot path: built once, it keeps the LP programs and
+`SpeedScalingSolver` is the hot path: built once, it keeps the LP program and
 the distance backend's scratch shapes, and takes `PreparedObstacles` (built
 once per occupancy update). `speed_scaling` is the stable one-call API.
 
 Exact pruning: a pair needs its exact distance only if it can bind or be the
 minimum free distance. Per pair a cheap lower bound on the distance
-(`distance_lower_bounds`, from each polytope's outer k-DOP) is computed; pairs
-are taken in order of it and skipped once it proves they can neither set delta
-nor the minimum (the best exact values so far). A skipped pair keeps its lower
+(`free_distance_lower_bounds`, from each polytope's outer k-DOP) is computed;
+the nearest pair is settled exactly, then the pairs its values cannot rule out, in
+order of the bound, each skipped once the best exact values so far prove it can
+neither set delta nor the minimum. A skipped pair keeps its lower
 bound in the LP rows: a conservative row that provably does not bind, so the LP
 optimum is the exact one.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from hrc_drake.safety.constraints import pair_coefficients
-from hrc_drake.safety.distance import DIRECTIONS, PreparedObstacles
-from hrc_drake.safety.lp import SOLVERS, ScalingLpCache
+from hrc_drake.safety.distance import DIRECTIONS_T, PreparedObstacles
+from hrc_drake.safety.lp import SOLVERS, ClpScalingLp
 
 
 @dataclass(frozen=True)
@@ -65,13 +67,22 @@ class SpeedScalingSolver:
             raise ValueError(f"segment_count must be >= 1, got {segment_count}")
         self.segment_count = segment_count
         self.solver = solver
-        self._lp_cache = ScalingLpCache() if solver == "clp" else None
+        self._lp = ClpScalingLp() if solver == "clp" else None
         self._pools: dict[str, object] = {}
+        self._ones: dict[int, np.ndarray] = {}
 
     def _pool(self, obstacles: PreparedObstacles):
         if obstacles.backend not in self._pools:
             self._pools[obstacles.backend] = obstacles.make_segment_pool(self.segment_count)
         return self._pools[obstacles.backend]
+
+    def _total(self, array: np.ndarray) -> float:
+        """The sum of ``array`` (non-finite when any entry is): one BLAS dot, the cheapest
+        reduction numpy offers for small arrays."""
+        ones = self._ones.get(array.size)
+        if ones is None:
+            ones = self._ones[array.size] = np.ones(array.size)
+        return float(array.ravel().dot(ones))
 
     def solve(self, r_a, r_b, J_a, J_b, clearance, qdot_nominal,
               obstacles: PreparedObstacles, Ts: float, upper: float = 1.0) -> ScalingResult:
@@ -91,15 +102,20 @@ class SpeedScalingSolver:
         if not isinstance(obstacles, PreparedObstacles):
             raise TypeError("obstacles must be PreparedObstacles")
         Ts, upper = float(Ts), float(upper)
-        inputs = (r_a, r_b, J_a, J_b, clearance, qdot)
-        # One sum per array: NaN or inf anywhere makes it non-finite.
-        if not np.isfinite(sum(float(x.sum()) for x in inputs) + Ts + upper):
+        ends = np.concatenate((r_a, r_b))  # [r_a; r_b], (2m, 3)
+        jacobians = np.concatenate((J_a, J_b))
+        clearances = clearance.tolist()
+        # One sum per stacked array: NaN or inf anywhere makes the total non-finite.
+        total = (self._total(ends) + self._total(jacobians) + sum(qdot.tolist())
+                 + sum(clearances) + Ts + upper)
+        if not math.isfinite(total):
+            inputs = (r_a, r_b, J_a, J_b, clearance, qdot)
             names = ("r_a", "r_b", "J_a", "J_b", "clearance", "qdot_nominal")
             bad = [k for k, x in zip(names, inputs, strict=True) if not np.all(np.isfinite(x))]
             return ScalingResult.failed(f"non-finite input {', '.join(bad) or 'Ts/upper'}")
         if Ts <= 0.0:
             raise ValueError(f"Ts must be > 0, got {Ts}")
-        if clearance.min() < 0.0:
+        if min(clearances) < 0.0:
             raise ValueError("clearance must be >= 0")
         upper = min(max(upper, 0.0), 1.0)
         if not obstacles.finite:
@@ -107,49 +123,68 @@ class SpeedScalingSolver:
         if obstacles.count == 0:
             return ScalingResult(upper, float("inf"), None, "no obstacles")
         try:
-            return self._solve(r_a, r_b, J_a, J_b, clearance, qdot, obstacles, Ts, upper)
+            return self._solve(ends, jacobians, clearance, clearances, qdot, obstacles, Ts,
+                               upper)
         except Exception as error:  # fail safe: any trouble stops the robot
             return ScalingResult.failed(f"error: {type(error).__name__}: {error}")
 
-    def _solve(self, r_a, r_b, J_a, J_b, clearance, qdot, obstacles, Ts, upper):
+    def _solve(self, ends, jacobians, clearance, clearances, qdot, obstacles, Ts, upper):
         m, count = self.segment_count, obstacles.count
-        coefficients = pair_coefficients(r_a, r_b, J_a @ qdot, J_b @ qdot,
-                                         obstacles.vertices_t, obstacles.starts, Ts)  # (2, m, P)
-        a = np.maximum(coefficients[0], coefficients[1])  # the row of the pair that binds first
-        free_low = distance_lower_bounds(r_a, r_b, obstacles) - clearance[:, None]
-        ratio_low = np.full((m, count), np.inf)
-        np.divide(np.square(np.maximum(free_low, 0.0)), a, out=ratio_low, where=a > 0.0)
-
-        # Exact distances in order of the lower bound, for the pairs that may still set the
-        # minimum free distance or delta (the closed form is the smallest ratio d / a).
-        free = free_low.copy()  # exact where computed, a lower bound elsewhere
-        best_free, best_ratio, binding = np.inf, upper, None
+        velocities = jacobians.dot(qdot)  # [v_a; v_b]
+        velocities *= Ts
+        coefficients = pair_coefficients(ends, velocities, obstacles.vertices_t,
+                                         obstacles.starts)  # (2m, P)
+        # Flat over pairs i * P + j: the row of a pair that binds first, and lower bounds on
+        # its free distance and on d.
+        a = np.maximum(coefficients[:m], coefficients[m:]).ravel()
+        free_low = free_distance_lower_bounds(ends, clearance, obstacles).ravel()
+        d_low = np.maximum(free_low, 0.0)
+        d_low *= d_low
+        segments = ends.reshape(2, m, 3).transpose(1, 0, 2)  # segment i's [r_a, r_b]
         pool = self._pool(obstacles)
-        order = np.argsort(free_low.ravel(), kind="stable")
-        by_bound = np.stack([free_low, ratio_low, a]).reshape(3, -1)[:, order].tolist()
-        for flat, f_low, r_low, a_ij in zip(order.tolist(), *by_bound, strict=True):
-            if f_low >= best_free and r_low >= best_ratio:
-                continue
+        exact: dict[int, float] = {}  # pair -> exact free distance
+        best = [np.inf, upper, None]  # min free distance, min ratio d / a (delta), binding
+
+        def settle(flat: int) -> None:
+            """The exact free distance of one pair, and what it does to the minimum and to
+            delta (the closed form is the smallest ratio d / a)."""
             i, j = divmod(flat, count)
-            exact = obstacles.distance(pool, i, j, r_a[i], r_b[i]) - float(clearance[i])
-            free[i, j] = exact
-            best_free = min(best_free, exact)
+            free = obstacles.distance(pool, i, j, segments[i]) - clearances[i]
+            if free != free:
+                raise FloatingPointError(f"NaN distance for pair {(i, j)}")
+            exact[flat] = free
+            if free < best[0]:
+                best[0] = free
+            a_ij = float(a[flat])
             if a_ij > 0.0:
-                ratio = max(exact, 0.0) ** 2 / a_ij
-                if ratio < best_ratio:
-                    best_ratio, binding = ratio, (i, j)
-        min_distance = max(0.0, float(best_free))
+                ratio = (free * free if free > 0.0 else 0.0) / a_ij
+                if ratio < best[1]:
+                    best[1], best[2] = ratio, (i, j)
+
+        # Exact distances for the pairs whose lower bounds may still set the minimum free
+        # distance or delta, nearest bound first: the nearest, then those the values it
+        # gave cannot settle, each checked again against the values found so far.
+        settle(int(free_low.argmin()))
+        open_pairs = ((free_low < best[0]) | (a * best[1] > d_low)).nonzero()[0]
+        if open_pairs.size > 1:
+            open_pairs = open_pairs[free_low[open_pairs].argsort(kind="stable")]
+        for flat in open_pairs.tolist():
+            if flat not in exact and (free_low[flat] < best[0] or a[flat] * best[1] > d_low[flat]):
+                settle(flat)
+        best_free, best_ratio, binding = best
+        min_distance = best_free if best_free > 0.0 else 0.0
         if self.solver == "closed_form":
-            delta = min(max(float(best_ratio), 0.0), upper)
-            if not np.isfinite(delta):
-                return ScalingResult.failed(f"closed form gave delta = {delta!r}")
-            return ScalingResult(delta, min_distance, binding if delta < upper else None)
-        d = np.square(np.maximum(free, 0.0)).ravel()
-        rows_a = coefficients.reshape(-1)  # row type, then pair (i * P + j)
-        bounds = np.full(rows_a.size, 2.0)  # normalised rows; 2: cannot bind
-        np.divide(np.concatenate([d, d]), rows_a, out=bounds, where=rows_a > 0.0)
-        np.minimum(bounds, 2.0, out=bounds)
-        solution = self._lp_cache.program(rows_a.size).solve_normalised(bounds, upper)
+            return ScalingResult(best_ratio, min_distance, binding)
+        # The LP: exact d where computed, the lower bound's elsewhere (a conservative row
+        # that provably does not bind).
+        free = free_low.copy()
+        free.put(list(exact), list(exact.values()))
+        d = np.maximum(free, 0.0)
+        d *= d
+        rows = coefficients.reshape(2, -1)  # row type, then pair
+        bounds = np.full(rows.shape, np.inf)  # a_i <= 0: cannot bind
+        np.divide(d, rows, out=bounds, where=rows > 0.0)
+        solution = self._lp.solve_normalised(bounds.ravel(), upper)
         if solution.status != "ok":
             return ScalingResult.failed(solution.status)
         binding = None
@@ -158,16 +193,18 @@ class SpeedScalingSolver:
         return ScalingResult(solution.delta, min_distance, binding)
 
 
-def distance_lower_bounds(r_a: np.ndarray, r_b: np.ndarray,
-                          obstacles: PreparedObstacles) -> np.ndarray:
-    """Cheap (m, P) lower bounds on every segment-polytope distance: the separation of the
-    segment from the polytope's outer k-DOP along the best of the fixed axes
-    (`DIRECTIONS`), at least 0."""
-    ends = np.concatenate([r_a, r_b]) @ DIRECTIONS.T  # (2m, K)
-    m = r_a.shape[0]
-    segment_side = np.minimum(ends[:m], ends[m:])
-    separation = (segment_side[:, None, :] - obstacles.support[None, :, :]).max(axis=2)
-    return np.maximum(separation, 0.0)
+def free_distance_lower_bounds(ends: np.ndarray, clearance: np.ndarray,
+                               obstacles: PreparedObstacles) -> np.ndarray:
+    """Cheap (m, P) lower bounds on every segment-polytope free distance ``dist -
+    clearance``, for segments whose end points are ``ends = [r_a; r_b]`` (2m, 3): the
+    separation of the segment from the polytope's outer k-DOP along the best of the fixed
+    axes (`DIRECTIONS`), minus the segment's clearance. Below ``-clearance`` when no axis
+    separates them (the distance is then only known to be >= 0)."""
+    m = len(ends) // 2
+    along = ends.dot(DIRECTIONS_T)  # (2m, K)
+    near_side = np.minimum(along[:m], along[m:])
+    near_side -= clearance[:, None]
+    return np.maximum.reduce(near_side[:, None, :] - obstacles.support[None, :, :], axis=2)
 
 
 def prepare_obstacles(polytopes, backend: str | None = None) -> PreparedObstacles:
