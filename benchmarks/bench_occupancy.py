@@ -3,7 +3,7 @@
 Run: .venv/bin/python benchmarks/bench_occupancy.py [--repeats N] [--horizon T] [--sweep JSON]
 Prints the vertex counts of the polytopes too (they set the cost of the speed scaling).
 CPU time (``time.process_time``) is printed beside wall time: on a shared machine it
-is the steadier figure. ``--sweep '{"exact_limbs": []}'`` passes SweepSettings fields.
+is the steadier figure. ``--sweep '{"sample_up_to": 200}'`` passes SweepSettings fields.
 """
 
 import argparse

@@ -9,17 +9,7 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from hrc_drake.human import BodyDimensions, HumanLimits, HumanModel
-from hrc_drake.human.geometry import (
-    arc_samples,
-    arc_samples_batch,
-    convex_hull,
-    direction_mesh,
-    enclosing_vertices,
-    ring_mesh,
-    sphere_directions,
-    sweep_rotation,
-    sweep_rotation_batch,
-)
+from hrc_drake.human.geometry import arc_samples, convex_hull
 from hrc_drake.human.limits import project_arm_deg, project_to_limits
 from hrc_drake.human.occupancy import (
     SweepSettings,
@@ -52,19 +42,6 @@ def signed_volume(vertices, faces) -> float:
 # --- geometry ---------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("width", [0.0, 0.3, 1.0, 2.0, 3.5, 2 * np.pi, 9.0])
-def test_rotational_sweep_contains_every_arc(width):
-    rng = np.random.default_rng(1)
-    points = rng.normal(size=(6, 3))
-    swept = sweep_rotation(points, 1, -0.4, -0.4 + width, np.radians(45))
-    for angle in np.linspace(-0.4, -0.4 + min(width, 2 * np.pi), 97):
-        c, s = np.cos(angle), np.sin(angle)
-        rotated = points.copy()
-        rotated[:, 2] = c * points[:, 2] - s * points[:, 0]
-        rotated[:, 0] = s * points[:, 2] + c * points[:, 0]
-        assert outside_distance(swept, rotated) <= TOLERANCE
-
-
 def test_arc_samples_split_wide_ranges():
     angles, scales = arc_samples(0.0, 3.0, np.radians(60))
     assert angles.size == 3 + 2 and np.all(np.diff(angles) > 0)
@@ -73,22 +50,6 @@ def test_arc_samples_split_wide_ranges():
     np.testing.assert_allclose(scales[[0, -1]], 1.0)
     with pytest.raises(ValueError, match="max_arc"):
         arc_samples(0.0, 1.0, 4.0)
-
-
-def test_batched_arc_samples_share_the_count_and_each_contain_its_arc():
-    lower, upper = np.array([0.2, -1.0, 0.5]), np.array([0.4, 2.5, 0.5])
-    angles, scales = arc_samples_batch(lower, upper, np.radians(45))
-    assert angles.shape == scales.shape == (3, 5 + 2)
-    points = np.array([[0.3, -0.2, 1.0], [1.0, 0.5, -0.4]])
-    swept = sweep_rotation_batch(np.stack([points] * 3), 1, angles, scales)
-    probe = np.random.default_rng(7).normal(size=(300, 3))
-    for row in range(3):
-        for angle in np.linspace(lower[row], upper[row], 41):
-            c, s = np.cos(angle), np.sin(angle)
-            rotated = points.copy()
-            rotated[:, 2] = c * points[:, 2] - s * points[:, 0]
-            rotated[:, 0] = s * points[:, 2] + c * points[:, 0]
-            assert np.all(supports(rotated, probe) <= supports(swept[row], probe) + TOLERANCE)
 
 
 def test_convex_hull_of_flat_and_degenerate_sets_is_exact():
@@ -101,59 +62,6 @@ def test_convex_hull_of_flat_and_degenerate_sets_is_exact():
     assert len(vertices) == 2 and faces.shape == (0, 3)
     vertices, _ = convex_hull(np.ones((3, 3)))
     np.testing.assert_array_equal(vertices, np.ones((1, 3)))
-
-
-def supports(points, directions):
-    return (points @ directions.T).max(axis=0)
-
-
-@settings(deadline=None, max_examples=30)
-@given(
-    seed=st.integers(0, 2**32 - 1),
-    shape=st.sampled_from(["cloud", "box", "flat", "segment", "point"]),
-    subdivisions=st.sampled_from([0, 1, 2]),
-)
-def test_enclosing_vertices_contain_any_set(seed, shape, subdivisions):
-    """Sublinearity: the hull of the planes' meeting points contains the set, whatever its shape."""
-    rng = np.random.default_rng(seed)
-    if shape == "cloud":
-        points = rng.normal(size=(200, 3)) * rng.uniform(0.1, 2.0, 3)
-    elif shape == "box":
-        corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
-        rotation = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-        points = (corners * rng.uniform(0.05, 1.0, 3)) @ rotation
-    elif shape == "flat":
-        points = np.column_stack([rng.normal(size=(30, 2)), np.full(30, 0.3)])
-    elif shape == "segment":
-        points = np.outer(rng.uniform(-1, 1, 10), rng.normal(size=3))
-    else:
-        points = rng.normal(size=(1, 3))
-    points = points + rng.uniform(-3, 3, 3)
-    mesh = direction_mesh(subdivisions)
-    vertices = enclosing_vertices(supports(points, mesh.directions), mesh)
-    assert vertices.shape == (len(mesh.triangles), 3)
-    # Containment along many directions the mesh does not have.
-    probe = rng.normal(size=(500, 3))
-    assert np.all(supports(points, probe) <= supports(vertices, probe) + TOLERANCE)
-
-
-def test_enclosing_vertices_of_a_box_aligned_with_the_ring_grid_are_exact():
-    azimuths = np.radians(np.arange(0, 360, 10.0))
-    mesh = ring_mesh(azimuths, np.radians([-60.0, -30.0, 0.0, 30.0, 60.0]))
-    box = np.array(np.meshgrid([-1, 1], [-0.5, 0.5], [-2, 2])).reshape(3, -1).T
-    vertices = enclosing_vertices(supports(box, mesh.directions), mesh)
-    assert outside_distance(box, vertices) <= 1e-9
-    # A mesh whose triangles fold (an azimuth gap past pi) is refused.
-    assert ring_mesh(np.radians([0.0, 10.0, 200.0]), np.radians([0.0])) is None
-
-
-def test_direction_mesh_faces_close_a_round_polytope():
-    mesh = direction_mesh(2)
-    sphere = sphere_directions(3)
-    vertices = enclosing_vertices(supports(sphere, mesh.directions), mesh)
-    assert signed_volume(vertices, mesh.faces) == pytest.approx(
-        ConvexHull(vertices).volume, rel=1e-3
-    )
 
 
 # --- base models ------------------------------------------------------------------------------
@@ -399,24 +307,9 @@ def test_projection_keeps_base_and_is_admissible():
     assert MODEL.is_admissible(projected) and projected[3] == pytest.approx(np.pi / 2)
 
 
-@pytest.mark.parametrize("shape", ["line", "plane"])
-def test_pruning_degenerate_sets_never_cuts_them(shape):
-    from hrc_drake.human.occupancy import _prune
-
-    rng = np.random.default_rng(6)
-    t = rng.uniform(-1, 1, (500, 2))
-    if shape == "line":
-        points = np.outer(t[:, 0], [1.0, 2.0, 3.0])
-    else:
-        points = np.column_stack([t, np.full(500, 0.7)])
-    kept = _prune(points[None], SweepSettings())[0]
-    assert len(kept) < len(points)
-    directions = sphere_directions(2)
-    assert np.all((points @ directions.T).max(0) <= (kept @ directions.T).max(0) + TOLERANCE)
-
-
 def test_every_output_setting_is_conservative():
-    """Cheaper and finer settings, enclosing and exact output: all contain sampled motions."""
+    """Cheaper and finer settings, sampled and exact sweeps, enclosing and exact output: all
+    contain sampled motions."""
     rng = np.random.default_rng(8)
     p0 = sample_admissible(rng)
     motions = [simulate(rng, p0, 0.4, "unicycle", kind) for kind in ("bang", "turn_then_walk")]
@@ -424,7 +317,8 @@ def test_every_output_setting_is_conservative():
         {"exact_above": 1e9},
         {"exact_above": 0.0},
         {"max_arc": np.radians(60), "heading_max_arc": np.radians(30), "elevations": [0.0]},
-        {"direction_subdivisions": 2, "prune_above": 50},
+        {"direction_subdivisions": 2, "sample_up_to": 8},  # every moving set swept exactly
+        {"direction_subdivisions": 0, "sample_up_to": 4000},  # every set by arc samples
     ):
         polytopes = predict_occupancy(MODEL, p0, 0.4, settings=SweepSettings(**options))
         equations = {q.limb: ConvexHull(q.vertices).equations for q in polytopes}

@@ -1,10 +1,10 @@
-"""Conservative sweeps of point sets and convex hulls (paper Sec. IV-C, Fig. 6).
+"""Arcs, hulls and direction meshes of the occupancy sweep (paper Sec. IV-C, Fig. 6).
 
-Every function here returns a point set whose convex hull CONTAINS the exact
-swept set: pruning only ever drops points inside the hull of the points it
-keeps, and arcs are bounded by circumscribed triangles (paper-notes.md:
-sub-arcs, since one triangle only bounds an arc under 180 deg and is loose
-well before that).
+The sweep itself runs compiled in :mod:`hrc_drake.human.sweep`; here are the
+pieces it is built from and the exact hulls for the prediction at horizon 0.
+Arcs are bounded by circumscribed polygons (paper-notes.md: sub-arcs, since
+one triangle only bounds an arc under 180 deg and is loose well before that),
+so a swept set's hull always CONTAINS the exact one.
 """
 
 import functools
@@ -32,70 +32,26 @@ def arc_samples(lower: float, upper: float, max_arc: float) -> tuple[np.ndarray,
     """Angles and radial scales of a polygon that circumscribes an arc over [lower, upper].
 
     The range (capped at a full turn) is split into k equal sub-arcs of at
-    most ``max_arc``; the samples are the two arc ends (scale 1) and between
-    them the k tangent intersections, on each sub-arc's bisector at scale
-    ``1 / cos(delta / 2)``. The arc lies in the hull of these k + 2 points:
-    each sub-arc lies in the triangle of its ends and its tangent
-    intersection, and an inner sub-arc end lies on the segment joining the
-    two tangent intersections beside it (both are on its tangent line).
-    """
-    angles, scales = arc_samples_batch(np.array([lower]), np.array([upper]), max_arc)
-    return angles[0], scales[0]
-
-
-def arc_samples_batch(
-    lower: np.ndarray, upper: np.ndarray, max_arc: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`arc_samples` for several ranges at once: angles and scales (L, k + 2).
-
-    All ranges get the same number k of sub-arcs, enough for the widest, so
-    the results stack; a narrower range gets shorter (tighter) sub-arcs.
-    Zero-width ranges (all of them) give a single sample.
+    most ``max_arc`` (one for a tiny range); the samples are the two arc ends
+    (scale 1) and between them the k tangent intersections, on each sub-arc's
+    bisector at scale ``1 / cos(delta / 2)``. The arc lies in the hull of
+    these k + 2 points: each sub-arc lies in the triangle of its ends and its
+    tangent intersection, and an inner sub-arc end lies on the segment joining
+    the two tangent intersections beside it (both are on its tangent line).
+    A zero-width range gives a single sample. The compiled sweep
+    (:mod:`hrc_drake.human.sweep`) uses the same samples.
     """
     if not 0.0 < max_arc < np.pi:
         raise ValueError(f"max_arc must be in (0, pi), got {max_arc!r}")
-    width = np.minimum(upper - lower, 2.0 * np.pi)
-    widest = float(width.max()) if width.size else 0.0
-    if widest <= 0.0:
-        return lower[:, None].copy(), np.ones((lower.size, 1))
-    count = max(1, int(np.ceil(widest / max_arc - 1e-12)))  # a tiny range: one sub-arc
-    delta = np.maximum(width, 0.0) / count
-    steps = np.concatenate([[0.0], np.arange(count) + 0.5, [count]])
-    angles = lower[:, None] + delta[:, None] * steps
-    scales = np.ones_like(angles)
-    scales[:, 1:-1] = 1.0 / np.cos(0.5 * delta)[:, None]
+    width = min(upper - lower, 2.0 * np.pi)
+    if width <= 0.0:
+        return np.array([lower]), np.ones(1)
+    count = max(1, int(np.ceil(width / max_arc - 1e-12)))
+    delta = width / count
+    angles = lower + delta * np.concatenate([[0.0], np.arange(count) + 0.5, [count]])
+    scales = np.ones(count + 2)
+    scales[1:-1] = 1.0 / np.cos(0.5 * delta)
     return angles, scales
-
-
-def sweep_rotation(
-    points: np.ndarray, axis: int, lower: float, upper: float, max_arc: float
-) -> np.ndarray:
-    """Points (m * n, 3) whose hull contains ``points`` rotated over [lower, upper] about ``axis``.
-
-    Exact for the hull: rotation is linear, so the swept hull of a convex set
-    is the hull of its vertices' arcs, and each arc lies in its polygon.
-    """
-    angles, scales = arc_samples(lower, upper, max_arc)
-    return sweep_rotation_batch(points[None], axis, angles[None], scales[None])[0]
-
-
-def sweep_rotation_batch(
-    points: np.ndarray, axis: int, angles: np.ndarray, scales: np.ndarray
-) -> np.ndarray:
-    """Points (L, n, 3) of L sets, each rotated by its own samples (L, m): (L, m * n, 3).
-
-    Sample ``s`` of set ``l`` rotates by ``angles[l, s]`` about coordinate
-    ``axis`` and scales the radial part (about the axis) by ``scales[l, s]``.
-    """
-    i, j = (axis + 1) % 3, (axis + 2) % 3
-    c = (np.cos(angles) * scales)[:, :, None]
-    s = (np.sin(angles) * scales)[:, :, None]
-    pi, pj = points[:, None, :, i], points[:, None, :, j]
-    swept = np.empty((points.shape[0], angles.shape[1], points.shape[1], 3))
-    swept[..., axis] = points[:, None, :, axis]
-    swept[..., i] = c * pi - s * pj
-    swept[..., j] = s * pi + c * pj
-    return swept.reshape(points.shape[0], -1, 3)
 
 
 def circumscribed_arc(radius: float, lower: float, upper: float, max_arc: float) -> np.ndarray:
@@ -205,15 +161,19 @@ class DirectionMesh:
 
     ``triangles`` (t, 3) index ``directions``; ``inverses`` (t, 3, 3) are the
     inverses of each triangle's three normals (as rows); ``faces`` (f, 3)
-    index the t vertices of :func:`enclosing_vertices` as outward triangles
+    index the t enclosing vertices (:func:`sweep.enclosing_vertex_set`) as outward triangles
     (the faces of the fixed-normal polytope when its combinatorics are the
     mesh's, which holds for round sets; for drawing and as a vertex graph).
+    ``neighbours`` (t, 3) index, per triangle, the far corner of each
+    triangle beside it: the planes its enclosing vertex is checked against
+    (:func:`sweep.enclosing_excess`).
     """
 
     directions: np.ndarray
     triangles: np.ndarray
     inverses: np.ndarray
     faces: np.ndarray
+    neighbours: np.ndarray
 
 
 def _dual_faces(directions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -229,8 +189,25 @@ def _dual_faces(directions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return np.array(faces, dtype=np.int64)
 
 
+def _triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
+    """Per triangle (t, 3): the far corner of each triangle sharing one of its edges."""
+    far = {}  # edge (sorted corners) -> {triangle: its corner off that edge}
+    for index, corners in enumerate(triangles.tolist()):
+        for k in range(3):
+            edge = tuple(sorted((corners[k], corners[(k + 1) % 3])))
+            far.setdefault(edge, {})[index] = corners[(k + 2) % 3]
+    neighbours = []
+    for index, corners in enumerate(triangles.tolist()):
+        row = []
+        for k in range(3):
+            sides = far[tuple(sorted((corners[k], corners[(k + 1) % 3])))]
+            row.append(next(c for t, c in sides.items() if t != index))
+        neighbours.append(row)
+    return np.array(neighbours, dtype=np.int64)
+
+
 def _read_only(mesh: "DirectionMesh") -> "DirectionMesh":
-    for array in (mesh.directions, mesh.triangles, mesh.inverses, mesh.faces):
+    for array in (mesh.directions, mesh.triangles, mesh.inverses, mesh.faces, mesh.neighbours):
         array.setflags(write=False)
     return mesh
 
@@ -242,7 +219,8 @@ def direction_mesh(subdivisions: int) -> DirectionMesh:
     triangles = ConvexHull(directions).simplices.astype(np.int64)
     inverses = np.linalg.inv(directions[triangles])
     faces = _dual_faces(directions, triangles)
-    return _read_only(DirectionMesh(directions, triangles, inverses, faces))
+    neighbours = _triangle_neighbours(triangles)
+    return _read_only(DirectionMesh(directions, triangles, inverses, faces, neighbours))
 
 
 def ring_directions(azimuths: np.ndarray, elevations: np.ndarray) -> np.ndarray:
@@ -256,8 +234,10 @@ def ring_directions(azimuths: np.ndarray, elevations: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def ring_mesh_topology(azimuth_count: int, elevation_count: int) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles and dual faces of a ring grid (:func:`ring_directions`), for any sorted azimuths.
+def ring_mesh_topology(
+    azimuth_count: int, elevation_count: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Triangles, dual faces and triangle neighbours of a ring grid (:func:`ring_directions`).
 
     Consecutive rings are joined by two triangles per azimuth step, the
     lowest and highest rings by fans to the poles; the combinatorics do not
@@ -278,49 +258,10 @@ def ring_mesh_topology(azimuth_count: int, elevation_count: int) -> tuple[np.nda
         np.arange(a) * 2.0 * np.pi / a, np.linspace(-np.pi / 2, np.pi / 2, e + 2)[1:-1]
     )
     faces = _dual_faces(uniform, triangles)
-    for array in (triangles, faces):
+    neighbours = _triangle_neighbours(triangles)
+    for array in (triangles, faces, neighbours):
         array.setflags(write=False)
-    return triangles, faces
-
-
-def ring_mesh(azimuths: np.ndarray, elevations: np.ndarray) -> DirectionMesh | None:
-    """The :class:`DirectionMesh` of a ring grid: azimuths sorted in [0, 2 pi), gaps < pi.
-
-    None if a triangle is degenerate or folded (then its cones would not
-    cover every direction exactly once).
-    """
-    directions = ring_directions(azimuths, elevations)
-    triangles, faces = ring_mesh_topology(azimuths.size, elevations.size)
-    a, b, c = (directions[triangles[:, k]].T for k in range(3))
-    adjugate = np.stack([_cross(b, c), _cross(c, a), _cross(a, b)], axis=2)  # (3, t, 3)
-    determinant = (a * adjugate[:, :, 0]).sum(axis=0)
-    if determinant.min() <= 1e-9:
-        return None
-    inverses = adjugate.transpose(1, 0, 2) / determinant[:, None, None]
-    return DirectionMesh(directions, triangles, inverses, faces)
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Cross products of the columns of two (3, n) arrays (cheaper than np.cross for small n)."""
-    return np.array(
-        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
-    )
-
-
-def enclosing_vertices(support: np.ndarray, mesh: DirectionMesh) -> np.ndarray:
-    """Vertices (..., t, 3) whose hull contains every set with supports <= ``support`` (..., k).
-
-    For each mesh triangle, the point where its three planes
-    ``n . x = h(n)`` meet. Conservative for ANY combinatorics (no halfspace
-    intersection, no qhull): a direction d in a triangle's cone is
-    ``d = sum(l_i n_i)`` with ``l_i >= 0``, so by sublinearity of the support
-    function ``h_S(d) <= sum(l_i h(n_i)) = d . v_t <= h_V(d)``; the cones of
-    the triangles cover every direction, so ``S`` lies in the hull of the
-    vertices. The supports are rounded outward by a relative 1e-11 so the
-    rounding of the solve never cuts the set.
-    """
-    support = support + 1e-11 * (np.abs(support).max(axis=-1, keepdims=True) + 1.0)
-    return np.einsum("tij,...tj->...ti", mesh.inverses, support[..., mesh.triangles])
+    return triangles, faces, neighbours
 
 
 def plane_bases(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -21,6 +21,7 @@ within the horizon. A measured value outside the limits (a noisy fit) stays
 inside its interval: the limits never cut the measured body away.
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,16 +39,21 @@ ALPHA1_LIMITS_DEG = (-9.0, 160.0)
 ALPHA4_LIMITS_DEG = (20.0, 180.0)
 
 
+def _degrees_in(value):
+    """Python numbers stay floats (10x faster than numpy scalars); anything else an array."""
+    return float(value) if isinstance(value, int | float) else np.asarray(value, dtype=float)
+
+
 def alpha2_bounds_deg(alpha1_deg):
     """(15b): bounds on a2 for a given a1 (degrees in, degrees out)."""
-    alpha1_deg = np.asarray(alpha1_deg, dtype=float)
+    alpha1_deg = _degrees_in(alpha1_deg)
     return -43.0 + alpha1_deg / 3.0, 153.0 - alpha1_deg / 6.0
 
 
 def alpha3_bounds_deg(alpha1_deg, alpha2_deg):
     """(15c): bounds on a3 for given a1, a2 (degrees in, degrees out)."""
-    a1 = np.asarray(alpha1_deg, dtype=float)
-    a2 = np.asarray(alpha2_deg, dtype=float)
+    a1 = _degrees_in(alpha1_deg)
+    a2 = _degrees_in(alpha2_deg)
     lower = -90.0 + 7.0 * a1 / 9.0 - a2 / 9.0 + 2.0 * a1 * a2 / 810.0
     upper = 60.0 + 4.0 * a1 / 9.0 - 5.0 * a2 / 9.0 + 5.0 * a1 * a2 / 810.0
     return lower, upper
@@ -173,19 +179,23 @@ def _bounded_interval(value, reach, lower, upper):
     return low, high
 
 
-def _arm_intervals(alpha: np.ndarray, reach: np.ndarray) -> np.ndarray:
-    """Intervals (4, 2) of one arm, radians; the coupled bounds evaluated in degrees."""
-    rad = np.radians
-    a1 = _bounded_interval(alpha[0], reach[0], *rad(ALPHA1_LIMITS_DEG))
+def _arm_intervals(alpha: list, reach: list) -> list:
+    """Intervals (4 pairs) of one arm, radians; the coupled bounds evaluated in degrees.
+
+    Plain floats: this runs per body per update, and numpy scalars cost 10x more.
+    """
+    rad, deg = math.radians, math.degrees
+    a1 = _bounded_interval(alpha[0], reach[0], *map(rad, ALPHA1_LIMITS_DEG))
     # (15b) is linear in a1: its loosest bounds over [a1] are at the ends.
-    lo2, hi2 = alpha2_bounds_deg(np.degrees(a1))
-    a2 = _bounded_interval(alpha[1], reach[1], rad(lo2.min()), rad(hi2.max()))
+    bounds2 = [alpha2_bounds_deg(deg(a)) for a in a1]
+    a2 = _bounded_interval(alpha[1], reach[1], rad(min(b[0] for b in bounds2)),
+                           rad(max(b[1] for b in bounds2)))
     # (15c) is bilinear in (a1, a2): its extremes over the box are at the corners.
-    corners1, corners2 = np.meshgrid(np.degrees(a1), np.degrees(a2))
-    lo3, hi3 = alpha3_bounds_deg(corners1, corners2)
-    a3 = _bounded_interval(alpha[2], reach[2], rad(lo3.min()), rad(hi3.max()))
-    a4 = _bounded_interval(alpha[3], reach[3], *rad(ALPHA4_LIMITS_DEG))
-    return np.array([a1, a2, a3, a4])
+    bounds3 = [alpha3_bounds_deg(deg(x), deg(y)) for x in a1 for y in a2]
+    a3 = _bounded_interval(alpha[2], reach[2], rad(min(b[0] for b in bounds3)),
+                           rad(max(b[1] for b in bounds3)))
+    a4 = _bounded_interval(alpha[3], reach[3], *map(rad, ALPHA4_LIMITS_DEG))
+    return [a1, a2, a3, a4]
 
 
 def reachable_intervals(p, horizon: float, limits: HumanLimits) -> np.ndarray:
@@ -199,10 +209,12 @@ def reachable_intervals(p, horizon: float, limits: HumanLimits) -> np.ndarray:
     p = check_configuration(p)
     if not np.isfinite(horizon) or horizon < 0.0:
         raise ValueError(f"horizon must be a finite number >= 0, got {horizon!r}")
-    reach = limits.rates() * horizon
-    intervals = np.column_stack([p - reach, p + reach])
-    intervals[RHO] = _bounded_interval(p[RHO], reach[RHO], *np.radians(RHO_LIMITS_DEG))
+    reach = (limits.rates() * horizon).tolist()
+    values = p.tolist()
+    rows = [(v - r, v + r) for v, r in zip(values[:3], reach[:3], strict=True)]
+    rows.append(_bounded_interval(values[RHO], reach[RHO], *map(math.radians, RHO_LIMITS_DEG)))
     for offset in ARM_OFFSETS.values():
         arm = slice(offset, offset + 4)
-        intervals[arm] = _arm_intervals(p[arm], reach[arm])
+        rows.extend(_arm_intervals(values[arm], reach[arm]))
+    intervals = np.array(rows)
     return intervals
