@@ -3,7 +3,10 @@
 For 1, 2, 4 and 8 humans around the IRB 140 on its case-study path, with Clp and with
 the closed form. The human polytopes are `hrc_drake.human.predict_occupancy` (horizon
 0.6 s); they are prepared once per occupancy update (`PreparedObstacles`, timed apart:
-that runs at the sensor rate, ~30 Hz), the step itself at the control rate. Wall-clock
+that runs at the sensor rate, ~30 Hz), the step itself at the control rate. Consecutive
+steps on one occupancy carry their distance bounds (`SpeedScalingSolver`); "first step on
+an occupancy" is a step without them, as right after an occupancy update (two prepared
+copies of the polytopes, alternated; coal's shapes are built before timing). Wall-clock
 percentiles depend on the machine's load (printed); the CPU time of the thread is less
 affected by other processes.
 
@@ -74,9 +77,12 @@ def main() -> None:
         prepare = (time.perf_counter() - start) * 1e3
         print(f"{count} human(s): {len(polytopes)} polytopes, {vertices} vertices; "
               f"prepared once per occupancy update in {prepare:.2f} ms")
+        copies = [prepared, PreparedObstacles(polytopes)]
+        for copy in copies:  # coal's shapes of every polytope, built before timing
+            copy.distances(*kinematics.evaluate(states[0][0])[:2])
         for solver_name in SOLVERS:
             solver = SpeedScalingSolver(m, solver_name)
-            samples, cpu, deltas = [], [], []
+            samples, cpu, deltas, first = [], [], [], []
             for q, qdot in states:
                 begin, begin_cpu = time.perf_counter(), time.thread_time()
                 r_a, r_b, J_a, J_b = kinematics.evaluate(q)
@@ -85,9 +91,15 @@ def main() -> None:
                 cpu.append(time.thread_time() - begin_cpu)
                 samples.append(time.perf_counter() - begin)
                 deltas.append(result.delta)
+            for k, (q, qdot) in enumerate(states):
+                begin = time.perf_counter()
+                r_a, r_b, J_a, J_b = kinematics.evaluate(q)
+                solver.solve(r_a, r_b, J_a, J_b, kinematics.clearance, qdot, copies[k % 2], TS)
+                first.append(time.perf_counter() - begin)
             print(f"  {solver_name:<12} one step {percentiles(samples)}   "
                   f"(CPU time p50 {np.percentile(cpu, 50) * 1e6:6.1f} us)   "
                   f"delta min/mean {min(deltas):.3f}/{np.mean(deltas):.3f}")
+            print(f"  {'':<12} first step on an occupancy {percentiles(first)}")
 
     # Clp: a program built once and updated, against one built every step.
     rows = 2 * m * 7

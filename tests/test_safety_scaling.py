@@ -18,7 +18,7 @@ from hrc_drake.safety import (
     speed_scaling,
 )
 from hrc_drake.safety.constraints import constraint_matrix, right_hand_side
-from hrc_drake.safety.scaling import free_distance_lower_bounds
+from hrc_drake.safety.scaling import distance_lower_bounds
 
 TS = 0.5
 
@@ -280,22 +280,22 @@ def test_rise_limit():
 
 @settings(**CASES)
 @given(seed=st.integers(0, 2**32 - 1))
-def test_free_distance_lower_bounds_are_lower_bounds(seed):
+def test_distance_lower_bounds_are_lower_bounds(seed):
     rng = np.random.default_rng(seed)
-    r_a, r_b, _, _, clearance, _ = rigid_segments(rng)
+    r_a, r_b, *_ = rigid_segments(rng)
     polytopes = random_polytopes(rng, count=4, spread=1.0)
     prepared = PreparedObstacles(polytopes)
-    low = free_distance_lower_bounds(np.concatenate([r_a, r_b]), clearance, prepared)
-    exact = prepared.distances(r_a, r_b) - clearance[:, None]
+    low = distance_lower_bounds(np.concatenate([r_a, r_b]), prepared)
+    exact = prepared.distances(r_a, r_b)
     assert low.shape == exact.shape == (3, 4)
     assert np.all(low <= exact + 1e-12)
 
 
-def test_free_distance_lower_bounds_are_tight_for_separated_shapes():
+def test_distance_lower_bounds_are_tight_for_separated_shapes():
     segment = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.5]])
     cube = np.array([[x, y, z] for x in (1.0, 1.4) for y in (-0.2, 0.2) for z in (0.0, 0.4)])
-    low = free_distance_lower_bounds(segment, np.array([0.1]), PreparedObstacles([cube]))
-    assert 0.9 - 0.06 <= low[0, 0] <= 0.9  # distance 1 within 6 %: the axes are 96
+    low = distance_lower_bounds(segment, PreparedObstacles([cube]))
+    assert 0.94 <= low[0, 0] <= 1.0  # distance 1 within 6 %: the axes are 96
 
 
 def test_only_pairs_that_can_matter_get_exact_distances(monkeypatch):
@@ -316,3 +316,63 @@ def test_only_pairs_that_can_matter_get_exact_distances(monkeypatch):
         result = speed_scaling(*link, [far, near], TS, solver=solver)
         assert result.binding == (0, 1) and 0.0 < result.delta < 1.0
         assert {polytope for _, polytope in queried} == {1}
+
+
+def moving_robot(rng, steps, m=3, n=6):
+    """Rigid segments moving a few mm per step, with occasional jumps."""
+    r_a, r_b, J_a, J_b, clearance, qdot = rigid_segments(rng, m, n)
+    for step in range(steps):
+        jump = 0.3 if step % 17 == 16 else 0.004
+        shift = rng.normal(size=(m, 3)) * jump
+        r_a, r_b = r_a + shift, r_b + shift + rng.normal(size=(m, 3)) * jump * 0.1
+        yield r_a, r_b, J_a, J_b, clearance, rng.normal(size=n)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_bounds_carried_between_steps_change_nothing(solver, seed):
+    """A solver reused step after step (carrying its distance bounds) answers exactly what
+    a fresh one does, through small motions, jumps, new obstacles and a new clearance."""
+    rng = np.random.default_rng(seed)
+    reused = SpeedScalingSolver(3, solver)
+    prepared = PreparedObstacles(random_polytopes(rng, count=5, spread=0.5))
+    for step, robot in enumerate(moving_robot(rng, 120)):
+        if step % 40 == 39:
+            prepared = PreparedObstacles(random_polytopes(rng, count=5, spread=0.5))
+        if step % 30 == 29:
+            robot = (*robot[:4], robot[4] * 0.5, robot[5])
+        got = reused.solve(*robot, prepared, TS)
+        want = SpeedScalingSolver(3, solver).solve(*robot, prepared, TS)
+        assert got.status == want.status == "ok"
+        assert got.delta == pytest.approx(want.delta, abs=1e-12)
+        assert got.min_distance == pytest.approx(want.min_distance, abs=1e-12)
+        if 0.0 < want.delta < 1.0:
+            assert got.binding == want.binding
+
+
+def test_carried_bounds_save_exact_distances(monkeypatch):
+    """Points at nearly one distance in several directions: the k-DOP bounds (a few % loose)
+    cannot tell them apart, the last step's exact distances less 1 mm of motion can."""
+    queried = []
+    distance = PreparedObstacles.distance
+
+    def counted(self, *arguments):
+        queried.append(arguments[1:3])
+        return distance(self, *arguments)
+
+    monkeypatch.setattr(PreparedObstacles, "distance", counted)
+    angles = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
+    prepared = PreparedObstacles([[(1.0 + 0.004 * k) * np.cos(t), (1.0 + 0.004 * k) * np.sin(t),
+                                   0.2] for k, t in enumerate(angles)])
+    link = translating_link([0.0, 0.0, 1.0])
+    steps = [(link[0] + [0.001 * k, 0, 0], link[1] + [0.001 * k, 0, 0], *link[2:])
+             for k in range(10)]
+    counts = []
+    for fresh in (False, True):
+        queried.clear()
+        reused = SpeedScalingSolver(2, "closed_form")
+        for robot in steps:
+            (SpeedScalingSolver(2, "closed_form") if fresh else reused).solve(*robot, prepared,
+                                                                              TS)
+        counts.append(len(queried))
+    assert counts[0] < counts[1] / 2

@@ -6,10 +6,11 @@ once per occupancy update). `speed_scaling` is the stable one-call API.
 
 Exact pruning: a pair needs its exact distance only if it can bind or be the
 minimum free distance. Per pair a cheap lower bound on the distance
-(`free_distance_lower_bounds`, from each polytope's outer k-DOP) is computed;
-the nearest pair is settled exactly, then the pairs its values cannot rule out, in
-order of the bound, each skipped once the best exact values so far prove it can
-neither set delta nor the minimum. A skipped pair keeps its lower
+(`distance_lower_bounds`, from each polytope's outer k-DOP, or the last step's
+bounds less the segments' motion since) is computed; the nearest pair is settled
+exactly, then the pairs its values cannot rule out, in order of the bound, each
+skipped once the best exact values so far prove it can neither set delta nor the
+minimum. A skipped pair keeps its lower
 bound in the LP rows: a conservative row that provably does not bind, so the LP
 optimum is the exact one.
 """
@@ -47,11 +48,12 @@ class ScalingResult:
         return ScalingResult(0.0, 0.0, None, reason)
 
 
-def _as_array(value, shape: tuple, name: str) -> np.ndarray:
-    array = np.asarray(value, dtype=float)
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    return array
+_INPUTS = ("r_a", "r_b", "J_a", "J_b", "clearance", "qdot_nominal")
+#: Segment motion (m) after which the carried distance bounds are tightened by fresh k-DOP
+#: bounds again (`SpeedScalingSolver._distance_bounds`).
+REFRESH_DRIFT = 0.02
+# Slack (m) on carried bounds for the rounding of the displacement and the distances.
+_ROUNDING = 1e-12
 
 
 class SpeedScalingSolver:
@@ -70,6 +72,9 @@ class SpeedScalingSolver:
         self._lp = ClpScalingLp() if solver == "clp" else None
         self._pools: dict[str, object] = {}
         self._ones: dict[int, np.ndarray] = {}
+        # (obstacles, ends, distance lower bounds there, drift since their k-DOP bounds): the
+        # last step's bounds, exact for the pairs it settled, carried to the next step.
+        self._carried: tuple | None = None
 
     def _pool(self, obstacles: PreparedObstacles):
         if obstacles.backend not in self._pools:
@@ -84,21 +89,45 @@ class SpeedScalingSolver:
             ones = self._ones[array.size] = np.ones(array.size)
         return float(array.ravel().dot(ones))
 
+    def _distance_bounds(self, ends: np.ndarray,
+                         obstacles: PreparedObstacles) -> tuple[np.ndarray, float]:
+        """(m, P) lower bounds on every segment-polytope distance at ``ends``, and how far
+        the segments have moved since their k-DOP bounds were computed.
+
+        A distance falls by at most the segment's displacement, the larger of its end
+        points' (every point of it moves by a convex combination of theirs): the last
+        step's bounds (exact for the pairs it settled), less that, stay lower bounds. The
+        k-DOP bounds are recomputed for new obstacles or once the drift exceeds
+        `REFRESH_DRIFT`."""
+        carried = self._carried
+        if carried is None or carried[0] is not obstacles:
+            return distance_lower_bounds(ends, obstacles), 0.0
+        _, previous, bounds, drift = carried
+        moved = ends - previous
+        moved = np.sqrt(np.add.reduce(moved * moved, axis=1))
+        m = self.segment_count
+        moved = np.maximum(moved[:m], moved[m:])
+        step = float(moved[moved.argmax()])
+        bounds = bounds - (moved + _ROUNDING)[:, None]
+        if drift + step <= REFRESH_DRIFT:
+            return bounds, drift + step
+        return np.maximum(bounds, distance_lower_bounds(ends, obstacles)), 0.0
+
     def solve(self, r_a, r_b, J_a, J_b, clearance, qdot_nominal,
               obstacles: PreparedObstacles, Ts: float, upper: float = 1.0) -> ScalingResult:
         """delta for segments [r_a, r_b] (m, 3) with Jacobians J_a, J_b (m, 3, n), clearance
         (m,), nominal joint velocity (n,), obstacles, stopping time Ts; ``upper`` bounds
         delta (the rise-rate limit; 1 when off)."""
         m = self.segment_count
-        r_a = _as_array(r_a, (m, 3), "r_a")
-        r_b = _as_array(r_b, (m, 3), "r_b")
-        J_a = np.asarray(J_a, dtype=float)
-        if J_a.ndim != 3 or J_a.shape[:2] != (m, 3):
-            raise ValueError(f"J_a must have shape ({m}, 3, n), got {J_a.shape}")
-        n = J_a.shape[2]
-        J_b = _as_array(J_b, (m, 3, n), "J_b")
-        clearance = _as_array(clearance, (m,), "clearance")
-        qdot = _as_array(qdot_nominal, (n,), "qdot_nominal")
+        r_a, r_b, J_a, J_b, clearance, qdot = inputs = [
+            np.asarray(x, dtype=float) for x in (r_a, r_b, J_a, J_b, clearance, qdot_nominal)]
+        n = J_a.shape[-1] if J_a.ndim == 3 else -1
+        shapes = ((m, 3), (m, 3), (m, 3, n), (m, 3, n), (m,), (n,))
+        if (r_a.shape, r_b.shape, J_a.shape, J_b.shape, clearance.shape, qdot.shape) != shapes:
+            for name, x, shape in zip(_INPUTS, inputs, shapes, strict=True):
+                if x.shape != shape:
+                    shape = f"({m}, 3, n)" if name == "J_a" else shape
+                    raise ValueError(f"{name} must have shape {shape}, got {x.shape}")
         if not isinstance(obstacles, PreparedObstacles):
             raise TypeError("obstacles must be PreparedObstacles")
         Ts, upper = float(Ts), float(upper)
@@ -109,9 +138,7 @@ class SpeedScalingSolver:
         total = (self._total(ends) + self._total(jacobians) + sum(qdot.tolist())
                  + sum(clearances) + Ts + upper)
         if not math.isfinite(total):
-            inputs = (r_a, r_b, J_a, J_b, clearance, qdot)
-            names = ("r_a", "r_b", "J_a", "J_b", "clearance", "qdot_nominal")
-            bad = [k for k, x in zip(names, inputs, strict=True) if not np.all(np.isfinite(x))]
+            bad = [k for k, x in zip(_INPUTS, inputs, strict=True) if not np.all(np.isfinite(x))]
             return ScalingResult.failed(f"non-finite input {', '.join(bad) or 'Ts/upper'}")
         if Ts <= 0.0:
             raise ValueError(f"Ts must be > 0, got {Ts}")
@@ -137,22 +164,24 @@ class SpeedScalingSolver:
         # Flat over pairs i * P + j: the row of a pair that binds first, and lower bounds on
         # its free distance and on d.
         a = np.maximum(coefficients[:m], coefficients[m:]).ravel()
-        free_low = free_distance_lower_bounds(ends, clearance, obstacles).ravel()
+        bounds, drift = self._distance_bounds(ends, obstacles)
+        free_low = (bounds - clearance[:, None]).ravel()
         d_low = np.maximum(free_low, 0.0)
         d_low *= d_low
         segments = ends.reshape(2, m, 3).transpose(1, 0, 2)  # segment i's [r_a, r_b]
         pool = self._pool(obstacles)
-        exact: dict[int, float] = {}  # pair -> exact free distance
+        exact: dict[int, float] = {}  # pair -> exact distance
         best = [np.inf, upper, None]  # min free distance, min ratio d / a (delta), binding
 
         def settle(flat: int) -> None:
             """The exact free distance of one pair, and what it does to the minimum and to
             delta (the closed form is the smallest ratio d / a)."""
             i, j = divmod(flat, count)
-            free = obstacles.distance(pool, i, j, segments[i]) - clearances[i]
-            if free != free:
+            distance = obstacles.distance(pool, i, j, segments[i])
+            if distance != distance:
                 raise FloatingPointError(f"NaN distance for pair {(i, j)}")
-            exact[flat] = free
+            exact[flat] = distance
+            free = distance - clearances[i]
             if free < best[0]:
                 best[0] = free
             a_ij = float(a[flat])
@@ -173,18 +202,18 @@ class SpeedScalingSolver:
                 settle(flat)
         best_free, best_ratio, binding = best
         min_distance = best_free if best_free > 0.0 else 0.0
+        bounds.put(list(exact), list(exact.values()))
+        self._carried = (obstacles, ends, bounds, drift)
         if self.solver == "closed_form":
             return ScalingResult(best_ratio, min_distance, binding)
         # The LP: exact d where computed, the lower bound's elsewhere (a conservative row
         # that provably does not bind).
-        free = free_low.copy()
-        free.put(list(exact), list(exact.values()))
-        d = np.maximum(free, 0.0)
+        d = np.maximum(bounds - clearance[:, None], 0.0).ravel()
         d *= d
         rows = coefficients.reshape(2, -1)  # row type, then pair
-        bounds = np.full(rows.shape, np.inf)  # a_i <= 0: cannot bind
-        np.divide(d, rows, out=bounds, where=rows > 0.0)
-        solution = self._lp.solve_normalised(bounds.ravel(), upper)
+        row_bounds = np.full(rows.shape, np.inf)  # a_i <= 0: cannot bind
+        np.divide(d, rows, out=row_bounds, where=rows > 0.0)
+        solution = self._lp.solve_normalised(row_bounds.ravel(), upper)
         if solution.status != "ok":
             return ScalingResult.failed(solution.status)
         binding = None
@@ -193,17 +222,14 @@ class SpeedScalingSolver:
         return ScalingResult(solution.delta, min_distance, binding)
 
 
-def free_distance_lower_bounds(ends: np.ndarray, clearance: np.ndarray,
-                               obstacles: PreparedObstacles) -> np.ndarray:
-    """Cheap (m, P) lower bounds on every segment-polytope free distance ``dist -
-    clearance``, for segments whose end points are ``ends = [r_a; r_b]`` (2m, 3): the
-    separation of the segment from the polytope's outer k-DOP along the best of the fixed
-    axes (`DIRECTIONS`), minus the segment's clearance. Below ``-clearance`` when no axis
-    separates them (the distance is then only known to be >= 0)."""
+def distance_lower_bounds(ends: np.ndarray, obstacles: PreparedObstacles) -> np.ndarray:
+    """Cheap (m, P) lower bounds on every segment-polytope distance, for segments whose end
+    points are ``ends = [r_a; r_b]`` (2m, 3): the separation of the segment from the
+    polytope's outer k-DOP along the best of the fixed axes (`DIRECTIONS`). Negative when
+    no axis separates them (the distance is then only known to be >= 0)."""
     m = len(ends) // 2
     along = ends.dot(DIRECTIONS_T)  # (2m, K)
     near_side = np.minimum(along[:m], along[m:])
-    near_side -= clearance[:, None]
     return np.maximum.reduce(near_side[:, None, :] - obstacles.support[None, :, :], axis=2)
 
 
