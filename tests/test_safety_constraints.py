@@ -4,11 +4,13 @@ import numpy as np
 import pytest
 
 from hrc_drake.safety.constraints import (
+    coefficient_upper_bounds,
     constraint_matrix,
     endpoint_velocities,
     offset_selection,
-    pair_coefficients,
+    polytope_coefficients,
     right_hand_side,
+    row_offsets,
     vertex_coefficients,
 )
 
@@ -51,13 +53,33 @@ def test_second_row_is_the_approach_of_end_b_for_a_rigid_link(seed):
 def test_pair_reduction_keeps_the_largest_row_of_each_type():
     r_a, r_b, J_a, J_b, qdot, vertices = random_link(0)
     v_a, v_b = endpoint_velocities(J_a, J_b, qdot)
-    starts = np.array([0, 2, 7])  # polytopes of 2, 5 and 2 vertices
-    reduced = pair_coefficients(np.concatenate([r_a, r_b]), 0.5 * np.concatenate([v_a, v_b]),
-                                vertices.T, starts).reshape(2, len(r_a), -1)
+    ends, velocities = np.concatenate([r_a, r_b]), 0.5 * np.concatenate([v_a, v_b])
+    offsets = row_offsets(ends, velocities)
     full = vertex_coefficients(r_a, r_b, v_a, v_b, vertices, 0.5)
-    for j, (begin, end) in enumerate(zip(starts, [2, 7, 9], strict=True)):
-        np.testing.assert_allclose(reduced[:, :, j], full[:, :, begin:end].max(axis=2),
+    for begin, end in ((0, 2), (2, 7), (7, 9)):  # polytopes of 2, 5 and 2 vertices
+        reduced = polytope_coefficients(velocities, vertices[begin:end].T, offsets)
+        np.testing.assert_allclose(reduced.reshape(2, -1), full[:, :, begin:end].max(axis=2),
                                    atol=1e-12)
+
+
+def test_box_bounds_are_upper_bounds_and_tight_for_a_point():
+    from hrc_drake.safety import PreparedObstacles
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        r_a, r_b, J_a, J_b, qdot, _ = random_link(int(rng.integers(1000)))
+        polytopes = [rng.normal(size=(int(rng.integers(1, 12)), 3)) * 0.3 + rng.normal(size=3)
+                     for _ in range(4)]
+        prepared = PreparedObstacles(polytopes)
+        v_a, v_b = endpoint_velocities(J_a, J_b, qdot)
+        ends, velocities = np.concatenate([r_a, r_b]), 0.5 * np.concatenate([v_a, v_b])
+        offsets = row_offsets(ends, velocities)
+        upper = coefficient_upper_bounds(velocities, prepared.boxes_t, offsets)
+        for j, block in enumerate(prepared.vertex_blocks_t):
+            exact = polytope_coefficients(velocities, block, offsets)
+            assert np.all(upper[:, j] >= exact)
+            if block.shape[1] == 1:  # a point: its box is the point, up to the slack
+                np.testing.assert_allclose(upper[:, j], exact, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("m", [1, 2, 5])

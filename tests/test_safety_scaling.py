@@ -243,7 +243,7 @@ def test_an_exception_inside_gives_zero(monkeypatch):
     def broken(*_):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(scaling_module, "pair_coefficients", broken)
+    monkeypatch.setattr(scaling_module, "row_offsets", broken)
     result = speed_scaling(*translating_link([1.0, 0.0, 0.0]), [np.ones((1, 3))], TS)
     assert result.delta == 0.0 and "boom" in result.status
 
@@ -376,3 +376,23 @@ def test_carried_bounds_save_exact_distances(monkeypatch):
                                                                               TS)
         counts.append(len(queried))
     assert counts[0] < counts[1] / 2
+
+
+def test_only_polytopes_whose_rows_may_bind_have_their_vertices_visited(monkeypatch):
+    visited = []
+    exact = scaling_module.polytope_coefficients
+
+    def counted(velocities, vertices_t, offsets):
+        visited.append(vertices_t.shape[1])
+        return exact(velocities, vertices_t, offsets)
+
+    monkeypatch.setattr(scaling_module, "polytope_coefficients", counted)
+    rng = np.random.default_rng(8)
+    far = [rng.normal(size=(30, 3)) * 0.2 + [6.0 + k, 0.0, 0.0] for k in range(8)]
+    near = rng.normal(size=(7, 3)) * 0.05 + [0.5, 0.0, 0.2]
+    for solver in SOLVERS:
+        visited.clear()
+        result = speed_scaling(*translating_link([1.0, 0.0, 0.0]), [*far, near], TS,
+                               solver=solver)
+        assert 0.0 < result.delta < 1.0 and result.binding[1] == 8
+        assert visited == [7]

@@ -14,8 +14,10 @@ cell go through the same code. ``qdot`` is the nominal path velocity.
 
 With the velocity scaled by delta every row reads ``a delta <= d`` with
 ``a = Ts E qdot``. For one segment-polytope pair all rows share ``d``, so only the
-largest coefficient of each row type can bind: `pair_coefficients` keeps those
-two (an exact reduction, paper-notes Sec. II-III).
+largest coefficient of each row type can bind: `polytope_coefficients` keeps those
+two (an exact reduction, paper-notes Sec. II-III); `coefficient_upper_bounds` bounds
+them for every polytope at once from its bounding box, so that the vertices are only
+visited for the polytopes whose rows may bind.
 """
 
 from __future__ import annotations
@@ -71,19 +73,30 @@ def offset_selection(m: int) -> np.ndarray:
     return selection
 
 
-def pair_coefficients(ends: np.ndarray, velocities: np.ndarray, vertices_t: np.ndarray,
-                      starts: np.ndarray) -> np.ndarray:
-    """The largest coefficient of each row type per segment-polytope pair: (2m, P), the
-    first type in rows 0..m-1, the second in rows m..2m-1.
+def row_offsets(ends: np.ndarray, velocities: np.ndarray) -> np.ndarray:
+    """The vertex-free parts (2m,) of the rows of every segment (`offset_selection`), for
+    ``ends = [r_a; r_b]`` and ``velocities = Ts [v_a; v_b]`` (each (2m, 3))."""
+    return offset_selection(len(ends) // 2).dot(ends.dot(velocities.T).ravel())
 
-    ``ends`` (2m, 3) are ``[r_a; r_b]``, ``velocities`` (2m, 3) ``Ts [v_a; v_b]`` (the rows'
-    ``Ts`` folded in), ``vertices_t`` (3, N) the stacked vertices of P polytopes
-    (transposed), polytope j starting at column ``starts[j]`` (each non-empty). Same rows as
-    `vertex_coefficients`, reduced before the per-segment offsets are subtracted (they do
-    not depend on the vertex)."""
-    peak = np.maximum.reduceat(velocities.dot(vertices_t), starts, axis=1)
-    offsets = offset_selection(len(ends) // 2).dot(ends.dot(velocities.T).ravel())
-    return peak - offsets[:, None]
+
+def polytope_coefficients(velocities: np.ndarray, vertices_t: np.ndarray,
+                          offsets: np.ndarray) -> np.ndarray:
+    """The largest coefficient of each row type of every segment with one polytope: (2m,),
+    the first type in 0..m-1, the second in m..2m-1. ``velocities`` (2m, 3) are
+    ``Ts [v_a; v_b]`` (the rows' ``Ts`` folded in), ``vertices_t`` (3, k) the polytope's
+    vertices, ``offsets`` from `row_offsets`. Same rows as `vertex_coefficients`, reduced
+    before the offsets are subtracted (they do not depend on the vertex)."""
+    return np.maximum.reduce(velocities.dot(vertices_t), axis=1) - offsets
+
+
+def coefficient_upper_bounds(velocities: np.ndarray, boxes_t: np.ndarray,
+                             offsets: np.ndarray) -> np.ndarray:
+    """Upper bounds (2m, P) on `polytope_coefficients` for all P polytopes at once, from
+    their bounding boxes ``boxes_t`` (6, P): centres over half-widths (rounding slack
+    included, `PreparedObstacles.boxes_t`). Over a box, ``u . v`` peaks at
+    ``u . centre + |u| . half``."""
+    return np.concatenate((velocities, np.abs(velocities)), axis=1).dot(boxes_t) - offsets[
+        :, None]
 
 
 def right_hand_side(distance, clearance) -> np.ndarray:

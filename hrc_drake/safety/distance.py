@@ -279,11 +279,25 @@ def segment_polytope_distance(r_a, r_b, vertices, backend: str | None = None) ->
 
 
 # ----------------------------------------------------------------------------- prepared
+def _boxes_t(arrays: list[np.ndarray]) -> np.ndarray:
+    """Centres over half-widths (6, P) of the polytopes' bounding boxes. The half-widths
+    grow by 1e-12 of the box's extent from the origin (and 1e-300), far above the rounding
+    of a vertex product, so the box bound never falls below a computed vertex product."""
+    low = np.array([a.min(axis=0) for a in arrays])
+    high = np.array([a.max(axis=0) for a in arrays])
+    centre, half = (low + high) / 2.0, (high - low) / 2.0
+    half += 1e-12 * (np.abs(centre) + half).sum(axis=1, keepdims=True) + 1e-300
+    return np.ascontiguousarray(np.concatenate([centre, half], axis=1).T)
+
+
 class PreparedObstacles:
     """The polytopes of one occupancy update, stacked once for every control step.
 
-    ``vertices`` (N, 3) all vertices (``vertices_t`` its transpose), ``starts`` (P,)
-    where each polytope's vertices begin, ``support`` (P, K) the support function of each
+    ``vertices`` (N, 3) all vertices (``vertices_t`` its transpose, ``vertex_blocks_t``
+    each polytope's part of it), ``starts`` (P,) where each polytope's vertices begin,
+    ``boxes_t`` (6, P) the bounding boxes' centres over half-widths (rounding slack
+    included: ``u . centre + |u| . half`` is at least the largest ``u . v`` as computed),
+    ``support`` (P, K) the support function of each
     polytope along the fixed ``DIRECTIONS`` (an outer k-DOP, for cheap distance lower
     bounds), ``finite`` whether every vertex is finite (a non-finite polytope makes the
     speed scaling 0), ``sources`` the objects given (for labels).
@@ -302,6 +316,10 @@ class PreparedObstacles:
         sizes = np.array([len(a) for a in arrays], dtype=np.int64)
         self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         self.finite = bool(np.all(np.isfinite(self.vertices)))
+        ends = np.cumsum(sizes).tolist()
+        self.vertex_blocks_t = [self.vertices_t[:, end - size:end]
+                                for end, size in zip(ends, sizes.tolist(), strict=True)]
+        self.boxes_t = _boxes_t(arrays) if arrays and self.finite else np.zeros((6, self.count))
         # Reduced along the contiguous axis: 10x faster than over rows for 10^4 vertices.
         self.support = (
             np.ascontiguousarray(

@@ -22,7 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hrc_drake.safety.constraints import pair_coefficients
+from hrc_drake.safety.constraints import (
+    coefficient_upper_bounds,
+    polytope_coefficients,
+    row_offsets,
+)
 from hrc_drake.safety.distance import DIRECTIONS_T, PreparedObstacles
 from hrc_drake.safety.lp import SOLVERS, ClpScalingLp
 
@@ -159,11 +163,13 @@ class SpeedScalingSolver:
         m, count = self.segment_count, obstacles.count
         velocities = jacobians.dot(qdot)  # [v_a; v_b]
         velocities *= Ts
-        coefficients = pair_coefficients(ends, velocities, obstacles.vertices_t,
-                                         obstacles.starts)  # (2m, P)
-        # Flat over pairs i * P + j: the row of a pair that binds first, and lower bounds on
-        # its free distance and on d.
-        a = np.maximum(coefficients[:m], coefficients[m:]).ravel()
+        offsets = row_offsets(ends, velocities)
+        # The rows' coefficients (2m, P): upper bounds from the bounding boxes, made exact
+        # per polytope (all its vertices, every segment) once a pair of it may bind.
+        rows = coefficient_upper_bounds(velocities, obstacles.boxes_t, offsets)
+        # Flat over pairs i * P + j: the row of a pair that binds first (an upper bound until
+        # its polytope is exact), and lower bounds on its free distance and on d.
+        a = np.maximum(rows[:m], rows[m:]).ravel()
         bounds, drift = self._distance_bounds(ends, obstacles)
         free_low = (bounds - clearance[:, None]).ravel()
         d_low = np.maximum(free_low, 0.0)
@@ -171,12 +177,32 @@ class SpeedScalingSolver:
         segments = ends.reshape(2, m, 3).transpose(1, 0, 2)  # segment i's [r_a, r_b]
         pool = self._pool(obstacles)
         exact: dict[int, float] = {}  # pair -> exact distance
+        exact_rows: set[int] = set()  # polytopes whose coefficients are exact
         best = [np.inf, upper, None]  # min free distance, min ratio d / a (delta), binding
+
+        def make_exact(j: int) -> None:
+            if j not in exact_rows:
+                exact_rows.add(j)
+                column = polytope_coefficients(velocities, obstacles.vertex_blocks_t[j],
+                                               offsets)
+                rows[:, j] = column
+                a[j::count] = np.maximum(column[:m], column[m:])
+
+        def may_matter(flat: int) -> bool:
+            """Whether the pair's bounds still allow it to set the minimum or delta, its
+            polytope's coefficients made exact first when only they could tell."""
+            if free_low[flat] < best[0]:
+                return True
+            if not a[flat] * best[1] > d_low[flat]:
+                return False
+            make_exact(flat % count)
+            return bool(a[flat] * best[1] > d_low[flat])
 
         def settle(flat: int) -> None:
             """The exact free distance of one pair, and what it does to the minimum and to
-            delta (the closed form is the smallest ratio d / a)."""
+            delta (the closed form is the smallest ratio d / a, with exact a)."""
             i, j = divmod(flat, count)
+            make_exact(j)
             distance = obstacles.distance(pool, i, j, segments[i])
             if distance != distance:
                 raise FloatingPointError(f"NaN distance for pair {(i, j)}")
@@ -190,15 +216,15 @@ class SpeedScalingSolver:
                 if ratio < best[1]:
                     best[1], best[2] = ratio, (i, j)
 
-        # Exact distances for the pairs whose lower bounds may still set the minimum free
-        # distance or delta, nearest bound first: the nearest, then those the values it
-        # gave cannot settle, each checked again against the values found so far.
+        # Exact distances for the pairs whose bounds may still set the minimum free distance
+        # or delta, nearest bound first: the nearest, then those the values it gave cannot
+        # settle, each checked again against the values found so far.
         settle(int(free_low.argmin()))
         open_pairs = ((free_low < best[0]) | (a * best[1] > d_low)).nonzero()[0]
         if open_pairs.size > 1:
             open_pairs = open_pairs[free_low[open_pairs].argsort(kind="stable")]
         for flat in open_pairs.tolist():
-            if flat not in exact and (free_low[flat] < best[0] or a[flat] * best[1] > d_low[flat]):
+            if flat not in exact and may_matter(flat):
                 settle(flat)
         best_free, best_ratio, binding = best
         min_distance = best_free if best_free > 0.0 else 0.0
@@ -206,11 +232,11 @@ class SpeedScalingSolver:
         self._carried = (obstacles, ends, bounds, drift)
         if self.solver == "closed_form":
             return ScalingResult(best_ratio, min_distance, binding)
-        # The LP: exact d where computed, the lower bound's elsewhere (a conservative row
-        # that provably does not bind).
+        # The LP: exact rows where computed; elsewhere the distance's lower bound and the
+        # coefficients' upper bounds, conservative rows that provably do not bind.
         d = np.maximum(bounds - clearance[:, None], 0.0).ravel()
         d *= d
-        rows = coefficients.reshape(2, -1)  # row type, then pair
+        rows = rows.reshape(2, -1)  # row type, then pair
         row_bounds = np.full(rows.shape, np.inf)  # a_i <= 0: cannot bind
         np.divide(d, rows, out=row_bounds, where=rows > 0.0)
         solution = self._lp.solve_normalised(row_bounds.ravel(), upper)
