@@ -34,6 +34,8 @@ def main():
         kinematics.evaluate,
         configurations,
     )
+    # The MultibodyPlant path, kept for joints the compiled chain does not read.
+    measure("  through the MultibodyPlant instead", kinematics._evaluate_plant, configurations)
     measure("SegmentKinematics.tcp_position", kinematics.tcp_position, configurations)
 
     path = make_path(load_path_config())
