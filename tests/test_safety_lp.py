@@ -99,6 +99,17 @@ def test_the_program_holds_the_rows_that_can_bind_and_never_zero_rows():
                                                           abs=1e-9)
 
 
+def test_an_answer_within_clps_tolerance_is_projected_onto_the_row():
+    """Seen with hypothesis: rows delta <= 0 next to delta <= 6e-9, and Clp answers 6e-9."""
+    for value, delta in ((5e-8, 0.0), (0.5 + 5e-8, 0.5), (0.5 - 5e-8, 0.5 - 5e-8)):
+        program = ClpScalingLp()
+        program._solver = FakeSolver(FakeResult(value=value))
+        solution = program.solve(np.array([1.0, 1.0]), np.array([0.5, 0.5 if delta else 0.0]))
+        assert solution.status == "ok" and solution.delta == delta
+    a = np.array([1.0, 1.0, 2.0])
+    assert ClpScalingLp().solve(a, np.array([0.0, 6.084170934218992e-09, 0.5])).delta == 0.0
+
+
 def test_normalised_bounds_that_are_nan_or_negative_give_zero():
     for bounds in ([0.5, np.nan], [-0.1, 0.5]):
         solution = ClpScalingLp().solve_normalised(np.array(bounds))

@@ -35,6 +35,9 @@ _SOLVED = SolutionResult.kSolutionFound
 _INACTIVE = 2.0
 # Slack allowed on the solver's answer before it is refused.
 _TOLERANCE = 1e-9
+# Clp's primal feasibility tolerance: an answer that breaks a row by less is within what
+# Clp promises, and is projected onto the row; more is refused.
+_CLP_FEASIBILITY = 1e-7
 # The row 0 delta <= 1: what the program holds when no row can bind.
 _PADDING = (np.zeros((1, 1)), np.full(1, -np.inf), np.ones(1))
 
@@ -147,9 +150,10 @@ class ClpScalingLp:
         tightest = float(tight[row]) if count else upper
         if not math.isfinite(delta) or delta < -_TOLERANCE or delta > upper + _TOLERANCE:
             return LpSolution(0.0, None, f"solver returned delta = {delta!r}")
-        if delta > tightest + _TOLERANCE:
+        if delta > tightest + _CLP_FEASIBILITY:
             return LpSolution(0.0, None, f"solver returned delta = {delta!r} breaking a row")
-        # Project onto the feasible set: Clp may overshoot a row by its tolerance (1e-12).
+        # Project onto the feasible set: Clp may overshoot a row by its tolerance (seen: 6e-9
+        # over a row delta <= 0).
         delta = min(max(delta, 0.0), tightest)
         binding = int(kept[row]) if count and tightest <= delta + _TOLERANCE else None
         return LpSolution(delta, binding, "ok")
