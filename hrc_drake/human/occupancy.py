@@ -115,12 +115,12 @@ class SweepSettings:
                 f"{prefix}.direction_subdivisions must be 0, 1 or 2, "
                 f"got {self.direction_subdivisions!r}"
             )
-        elevations = np.asarray(self.elevations, dtype=float)
+        elevations = self.elevations
         if (
-            elevations.ndim != 1
-            or elevations.size < 1
-            or np.any(np.abs(elevations) >= 90.0)
-            or np.any(np.diff(elevations) <= 0.0)
+            not isinstance(elevations, list | tuple)
+            or not elevations
+            or not all(isinstance(e, int | float) and abs(e) < 90.0 for e in elevations)
+            or any(b <= a for a, b in zip(elevations, elevations[1:]))
         ):
             raise ValueError(
                 f"{prefix}.elevations must be increasing degrees in (-90, 90), "
