@@ -45,6 +45,7 @@ Base models (each a convex set that contains the exact reachable set):
 """
 
 import functools
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -120,7 +121,7 @@ class SweepSettings:
             not isinstance(elevations, list | tuple)
             or not elevations
             or not all(isinstance(e, int | float) and abs(e) < 90.0 for e in elevations)
-            or any(b <= a for a, b in zip(elevations, elevations[1:]))
+            or any(b <= a for a, b in itertools.pairwise(elevations))
         ):
             raise ValueError(
                 f"{prefix}.elevations must be increasing degrees in (-90, 90), "
