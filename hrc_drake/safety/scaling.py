@@ -7,12 +7,13 @@ once per occupancy update). `speed_scaling` is the stable one-call API.
 Exact pruning: a pair needs its exact distance only if it can bind or be the
 minimum free distance. Per pair a cheap lower bound on the distance
 (`distance_lower_bounds`, from each polytope's outer k-DOP, or the last step's
-bounds less the segments' motion since) is computed; the nearest pair is settled
+bounds less the segments' motion since) and an upper bound on its row coefficients
+(from the polytope's bounding box) are computed; the nearest pair is settled
 exactly, then the pairs its values cannot rule out, in order of the bound, each
 skipped once the best exact values so far prove it can neither set delta nor the
-minimum. A skipped pair keeps its lower
-bound in the LP rows: a conservative row that provably does not bind, so the LP
-optimum is the exact one.
+minimum (a polytope's vertices are visited only when its exact coefficients could
+tell). A skipped pair keeps its bounds in the LP rows: a conservative row that
+provably does not bind, so the LP optimum is the exact one.
 """
 
 from __future__ import annotations

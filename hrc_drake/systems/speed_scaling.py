@@ -5,7 +5,9 @@ segments at ``q``, solves for the largest safe delta against the predicted
 occupancy (plus the cell's static obstacles) for the nominal path velocity,
 applies the optional rise-rate limit and the hysteresis, and keeps the outcome
 in discrete state. The polytopes are prepared once per occupancy update, not
-once per step.
+once per step; between updates the solver carries its distance bounds from step to step
+(a cache of lower bounds checked against the segments' motion, never state that changes
+the answer).
 """
 
 from __future__ import annotations
