@@ -129,7 +129,8 @@ class KinematicChain:
         trig, count = self._trig, len(self._steps)
         np.sin(angles, out=trig[1:1 + count])
         np.cos(angles, out=trig[1 + count:1 + 2 * count])
-        trig[1 + 2 * count:] = angles
+        if self._slide is not None:  # only a prismatic joint's motion is linear in q
+            trig[1 + 2 * count:] = angles
         trig.dot(self._basis, out=self._motion_flat)
         for parent_dot, motion, pose in self._steps:
             parent_dot(motion, out=pose)

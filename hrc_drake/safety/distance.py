@@ -317,7 +317,7 @@ class PreparedObstacles:
         self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         self.finite = bool(np.all(np.isfinite(self.vertices)))
         ends = np.cumsum(sizes).tolist()
-        self.vertex_blocks_t = [self.vertices_t[:, end - size:end]
+        self.vertex_blocks_t = [np.ascontiguousarray(self.vertices_t[:, end - size:end])
                                 for end, size in zip(ends, sizes.tolist(), strict=True)]
         self.boxes_t = _boxes_t(arrays) if arrays and self.finite else np.zeros((6, self.count))
         # Reduced along the contiguous axis: 10x faster than over rows for 10^4 vertices.

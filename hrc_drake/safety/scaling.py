@@ -109,11 +109,13 @@ class SpeedScalingSolver:
             return distance_lower_bounds(ends, obstacles), 0.0
         _, previous, bounds, drift = carried
         moved = ends - previous
-        moved = np.sqrt(np.add.reduce(moved * moved, axis=1))
+        moved *= moved
+        moved = np.add.reduce(moved, axis=1)  # each end point's squared displacement
         m = self.segment_count
-        moved = np.maximum(moved[:m], moved[m:])
+        moved = np.sqrt(np.maximum(moved[:m], moved[m:]))  # each segment's displacement
         step = float(moved[moved.argmax()])
-        bounds = bounds - (moved + _ROUNDING)[:, None]
+        moved += _ROUNDING
+        bounds = bounds - moved[:, None]
         if drift + step <= REFRESH_DRIFT:
             return bounds, drift + step
         return np.maximum(bounds, distance_lower_bounds(ends, obstacles)), 0.0
