@@ -116,3 +116,20 @@ def test_bad_construction_raises():
         OccupancyPredictor(MODEL, TS, -1.0)
     with pytest.raises(ValueError, match="base_model"):
         OccupancyPredictor(MODEL, TS, PERIOD, base_model="teleport")
+
+
+def test_construction_loads_the_compiled_sweep():
+    """A fresh process: after building the system the sweep's kernels are compiled, so the
+    first update of a real-time run does not stall (~0.3 s) on loading them."""
+    import subprocess
+    import sys
+
+    script = (
+        "from hrc_drake.human import HumanModel\n"
+        "from hrc_drake.human import sweep\n"
+        "from hrc_drake.systems.occupancy_predictor import OccupancyPredictor\n"
+        "assert not sweep.sweep_chain.signatures\n"
+        "OccupancyPredictor(HumanModel(), stopping_time=0.5, period=0.02)\n"
+        "assert sweep.sweep_chain.signatures and sweep.ring_prediction.signatures\n"
+    )
+    subprocess.run([sys.executable, "-c", script], check=True, timeout=600)

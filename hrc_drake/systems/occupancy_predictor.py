@@ -57,6 +57,12 @@ class OccupancyPredictor(LeafSystem):
         self._base_model = base_model
         self._settings = settings if settings is not None else SweepSettings()
         self._settings.validate()
+        # Load the compiled sweep now: its first call takes ~0.3 s, a stall that would
+        # otherwise fall in the first control periods of a real-time run.
+        resting = np.zeros(12)
+        resting[[7, 11]] = np.pi  # arms hanging
+        predict_occupancies(model, resting[None], self._stopping_time + self._period,
+                            base_model, settings=self._settings)
         self._future_tolerance = float(future_tolerance)
         self._poses = self.DeclareAbstractInputPort(
             "human_poses", AbstractValue.Make(HumanPoses())
