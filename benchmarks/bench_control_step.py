@@ -6,7 +6,7 @@ the closed form. The human polytopes are `hrc_drake.human.predict_occupancy` (ho
 that runs at the sensor rate, ~30 Hz), the step itself at the control rate. Consecutive
 steps on one occupancy carry their distance bounds (`SpeedScalingSolver`); "first step on
 an occupancy" is a step without them, as right after an occupancy update (two prepared
-copies of the polytopes, alternated; coal's shapes are built before timing). Wall-clock
+copies of the polytopes, alternated). Wall-clock
 percentiles depend on the machine's load (printed); the CPU time of the thread is less
 affected by other processes.
 
@@ -21,7 +21,7 @@ import numpy as np
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
-from hrc_drake.safety import DEFAULT_BACKEND, SOLVERS, PreparedObstacles, SpeedScalingSolver
+from hrc_drake.safety import SOLVERS, PreparedObstacles, SpeedScalingSolver
 from hrc_drake.safety.lp import ClpScalingLp
 
 STEPS = 2000
@@ -53,7 +53,7 @@ def percentiles(samples) -> str:
 
 def main() -> None:
     load = os.getloadavg()[0]
-    print(f"distance backend: {DEFAULT_BACKEND}; load average {load:.1f} on "
+    print(f"load average {load:.1f} on "
           f"{os.cpu_count()} cores (figures scale with it)")
     kinematics = SegmentKinematics(make_irb140_plant(), load_segments(), margin=0.05)
     path = make_path(load_path_config())
@@ -78,8 +78,6 @@ def main() -> None:
         print(f"{count} human(s): {len(polytopes)} polytopes, {vertices} vertices; "
               f"prepared once per occupancy update in {prepare:.2f} ms")
         copies = [prepared, PreparedObstacles(polytopes)]
-        for copy in copies:  # coal's shapes of every polytope, built before timing
-            copy.distances(*kinematics.evaluate(states[0][0])[:2])
         for solver_name in SOLVERS:
             solver = SpeedScalingSolver(m, solver_name)
             samples, cpu, deltas, first = [], [], [], []

@@ -1,6 +1,6 @@
-"""Exactness of the segment-polytope distance, on every backend, against an
-independent reference: the nearest point of the Minkowski difference found by
-enumerating all of its faces of up to four points (Caratheodory)."""
+"""Exactness of the segment-polytope distance (our compiled GJK) against an independent
+reference: the nearest point of the Minkowski difference found by enumerating all of its
+faces of up to four points (Caratheodory)."""
 
 from itertools import combinations
 
@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 
 import hrc_drake.safety.distance as distance_module
 from hrc_drake.human.polytope import Polytope
-from hrc_drake.safety import BACKENDS, PreparedObstacles, segment_polytope_distance
+from hrc_drake.safety import PreparedObstacles, segment_polytope_distance
+from hrc_drake.safety.gjk import segment_hull_distance
 
 EXACT = 1e-9
 
@@ -43,21 +44,19 @@ def random_case(seed: int, shape: str):
     return r_a, r_b, vertices
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@settings(deadline=None, max_examples=25)
+@settings(deadline=None, max_examples=60)
 @given(seed=st.integers(0, 2**32 - 1),
        shape=st.sampled_from(["point", "segment", "flat", "solid"]))
-def test_matches_the_reference(backend, seed, shape):
+def test_matches_the_reference(seed, shape):
     r_a, r_b, vertices = random_case(seed, shape)
     expected = reference_distance(r_a, r_b, vertices)
-    assert segment_polytope_distance(r_a, r_b, vertices, backend=backend) == \
-        pytest.approx(expected, abs=EXACT)
+    assert segment_polytope_distance(r_a, r_b, vertices) == pytest.approx(expected, abs=EXACT)
 
 
 UNIT_CUBE = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("extra", [0, 300])
 @pytest.mark.parametrize(
     "r_a, r_b, expected",
     [
@@ -71,81 +70,21 @@ UNIT_CUBE = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)]
         ([2.0, -1.0, 1.5], [-1.0, 2.0, 1.5], 0.5),  # passes over an edge
     ],
 )
-def test_known_distances_to_a_cube(backend, r_a, r_b, expected):
-    assert segment_polytope_distance(r_a, r_b, UNIT_CUBE, backend=backend) == \
-        pytest.approx(expected, abs=EXACT)
+def test_known_distances_to_a_cube(extra, r_a, r_b, expected):
+    """The unit cube, alone or with ``extra`` points inside it and on its faces (the same
+    hull, many vertices: GJK's support search sees all of them)."""
+    rng = np.random.default_rng(extra)
+    inside = rng.uniform(0, 1, size=(extra, 3))
+    inside[: extra // 2, rng.integers(0, 3)] = rng.integers(0, 2)  # half on one face
+    vertices = np.concatenate([inside, UNIT_CUBE])
+    assert segment_polytope_distance(r_a, r_b, vertices) == pytest.approx(expected, abs=EXACT)
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_point_obstacle_and_zero_length_segment(backend):
-    assert segment_polytope_distance([0, 0, 0], [0, 0, 2], [[1.0, 0.0, 1.0]],
-                                     backend=backend) == pytest.approx(1.0, abs=EXACT)
-    assert segment_polytope_distance([0, 0, 0], [0, 0, 0], np.array([3.0, 4.0, 0.0]),
-                                     backend=backend) == pytest.approx(5.0, abs=EXACT)
-
-
-def sphere_points(count, seed, centre):
-    rng = np.random.default_rng(seed)
-    points = rng.normal(size=(count, 3))
-    return centre + 0.3 * points / np.linalg.norm(points, axis=1, keepdims=True)
-
-
-def test_large_polytopes_agree_across_backends():
-    """More than 32 vertices: coal needs hull triangles (it hill-climbs); with or without
-    faces given, and with wrong faces (the answer is then checked and replaced)."""
-    rng = np.random.default_rng(7)
-    vertices = sphere_points(200, 1, np.array([0.8, 0.0, 0.5]))
-    wrong_faces = rng.integers(0, 200, size=(50, 3))
-    for polytope in (vertices, Polytope("x", vertices), Polytope("x", vertices, wrong_faces)):
-        for backend in BACKENDS:
-            prepared = PreparedObstacles([polytope], backend)
-            pool = prepared.make_segment_pool(1)
-            for _ in range(10):
-                r_a = rng.normal(size=3) * 0.4
-                r_b = r_a + rng.normal(size=3) * 0.3
-                expected = distance_module._gjk_distance_numpy(r_a, r_b, vertices)
-                assert prepared.distance(pool, 0, 0, np.stack([r_a, r_b])) == pytest.approx(
-                    expected, abs=EXACT)
-
-
-def test_numpy_gjk_against_reference_on_a_hull():
-    """The numpy GJK on an 8-vertex hull (enough faces to need several iterations)."""
-    vertices = sphere_points(8, 3, np.zeros(3))
-    rng = np.random.default_rng(4)
-    for _ in range(5):
-        r_a, r_b = rng.normal(size=3) * 0.5, rng.normal(size=3) * 0.5
-        assert distance_module._gjk_distance_numpy(r_a, r_b, vertices) == pytest.approx(
-            reference_distance(r_a, r_b, vertices), abs=EXACT)
-
-
-def test_coal_answers_are_checked():
-    """A coal answer whose separating axis does not confirm it is not used."""
-    if "coal" not in BACKENDS:
-        pytest.skip("coal is not installed")
-    ends = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    vertices = UNIT_CUBE + [2.0, 0.0, 0.0]
-    certify = distance_module._certified_distance
-    x = np.array([1.0, 0.0, 0.0])
-    for claim in (1.5, 2.5):  # the bound along x is 2
-        assert certify(claim, x, ends, vertices) is None
-    assert certify(2.0, x, ends, vertices) == pytest.approx(2.0, abs=EXACT)
-    assert certify(2.0, 3.0 * x, ends, vertices) == pytest.approx(2.0, abs=EXACT)  # any length
-    tilted = np.array([1.0, 0.0, 0.1])  # a valid but weaker axis: 2 is not confirmed
-    assert certify(2.0, tilted, ends, vertices) is None
-    for broken in (np.zeros(3), np.full(3, np.nan)):
-        assert certify(2.0, broken, ends, vertices) is None
-    assert certify(0.0, np.full(3, np.nan), ends, vertices) == 0.0  # touching
-
-
-def test_numpy_backend_is_used_without_coal(monkeypatch):
-    monkeypatch.setattr(distance_module, "BACKENDS", ("numpy",))
-    monkeypatch.setattr(distance_module, "DEFAULT_BACKEND", "numpy")
-    prepared = distance_module.PreparedObstacles([UNIT_CUBE])
-    assert prepared.backend == "numpy" and prepared.make_segment_pool(1) is None
-    assert prepared.distance(None, 0, 0, np.array([[2.0, 0.5, 0.5], [3.0, 0.5, 0.5]])
-                             ) == pytest.approx(1.0, abs=EXACT)
-    with pytest.raises(ValueError, match="backend"):
-        distance_module.segment_polytope_distance([0, 0, 0], [1, 0, 0], UNIT_CUBE, "coal")
+def test_point_obstacle_and_zero_length_segment():
+    assert segment_polytope_distance([0, 0, 0], [0, 0, 2], [[1.0, 0.0, 1.0]]) == \
+        pytest.approx(1.0, abs=EXACT)
+    assert segment_polytope_distance([0, 0, 0], [0, 0, 0], np.array([3.0, 4.0, 0.0])) == \
+        pytest.approx(5.0, abs=EXACT)
 
 
 @pytest.mark.parametrize(
@@ -172,17 +111,41 @@ def test_prepared_obstacles_stack_and_bound():
     assert not PreparedObstacles([[[0.0, np.nan, 0.0]]]).finite
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-def test_all_pair_distances(backend):
+def sphere_points(count, seed, centre):
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(count, 3))
+    return centre + 0.3 * points / np.linalg.norm(points, axis=1, keepdims=True)
+
+
+def test_a_round_hull_of_many_vertices_needs_several_iterations():
+    """GJK on 8 and on 200 points of a sphere: the answers match the reference (8) and
+    never exceed the distance to any vertex nor fall below the distance to the sphere."""
+    rng = np.random.default_rng(4)
+    few = sphere_points(8, 3, np.zeros(3))
+    many = sphere_points(200, 5, np.zeros(3))
+    for _ in range(5):
+        r_a, r_b = rng.normal(size=3) * 0.5, rng.normal(size=3) * 0.5
+        assert segment_hull_distance(r_a, r_b, few) == pytest.approx(
+            reference_distance(r_a, r_b, few), abs=EXACT)
+        a, b = r_a + [1.5, 0, 0], r_b + [1.5, 0, 0]
+        distance = segment_hull_distance(a, b, many)
+        t = np.linspace(0, 1, 2001)[:, None]
+        segment = a + t * (b - a)
+        to_sphere = np.linalg.norm(segment, axis=1).min() - 0.3
+        nearest_vertex = np.linalg.norm(segment[:, None] - many[None], axis=2).min()
+        assert to_sphere - 1e-3 <= distance <= nearest_vertex + EXACT
+
+
+def test_all_pair_distances():
     rng = np.random.default_rng(9)
     polytopes = [rng.normal(size=(6, 3)) * 0.2 + rng.normal(size=3) for _ in range(3)]
     r_a, r_b = rng.normal(size=(2, 3)), rng.normal(size=(2, 3))
-    table = PreparedObstacles(polytopes, backend).distances(r_a, r_b)
+    table = PreparedObstacles(polytopes).distances(r_a, r_b)
     assert table.shape == (2, 3)
     for i in range(2):
         for j in range(3):
             assert table[i, j] == pytest.approx(
                 reference_distance(r_a[i], r_b[i], polytopes[j]), abs=EXACT)
-    assert PreparedObstacles([], backend).distances(r_a, r_b).shape == (2, 0)
+    assert PreparedObstacles([]).distances(r_a, r_b).shape == (2, 0)
     with pytest.raises(ValueError, match="non-finite"):
-        PreparedObstacles(polytopes, backend).distances(r_a * np.nan, r_b)
+        PreparedObstacles(polytopes).distances(r_a * np.nan, r_b)

@@ -8,7 +8,6 @@ from hypothesis import strategies as st
 import hrc_drake.safety.scaling as scaling_module
 from hrc_drake.human.polytope import Polytope
 from hrc_drake.safety import (
-    BACKENDS,
     SOLVERS,
     PreparedObstacles,
     SpeedScalingSolver,
@@ -40,12 +39,12 @@ def random_polytopes(rng, count=3, spread=0.6):
 
 
 def brute_force(r_a, r_b, J_a, J_b, clearance, qdot, polytopes, Ts=TS):
-    """delta from every vertex row of eq. (11) and numpy-GJK distances of every pair."""
+    """delta from every vertex row of eq. (11) and the exact distance of every pair."""
     delta, free = 1.0, np.inf
     for vertices in polytopes:
         rows = Ts * constraint_matrix(r_a, r_b, J_a, J_b, vertices) @ qdot  # (m, k, 2)
         for i in range(len(r_a)):
-            dist = segment_polytope_distance(r_a[i], r_b[i], vertices, backend="numpy")
+            dist = segment_polytope_distance(r_a[i], r_b[i], vertices)
             free = min(free, dist - clearance[i])
             d = right_hand_side(dist, clearance[i])
             positive = rows[i][rows[i] > 0]
@@ -58,15 +57,14 @@ CASES = dict(deadline=None, max_examples=25)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
-@pytest.mark.parametrize("backend", BACKENDS)
 @settings(**CASES)
 @given(seed=st.integers(0, 2**32 - 1))
-def test_matches_brute_force(solver, backend, seed):
+def test_matches_brute_force(solver, seed):
     rng = np.random.default_rng(seed)
     robot = rigid_segments(rng)
     polytopes = random_polytopes(rng)
     expected_delta, expected_free = brute_force(*robot, polytopes)
-    result = speed_scaling(*robot, PreparedObstacles(polytopes, backend), TS, solver=solver)
+    result = speed_scaling(*robot, PreparedObstacles(polytopes), TS, solver=solver)
     assert result.status == "ok"
     assert result.delta == pytest.approx(expected_delta, abs=1e-9)
     assert result.min_distance == pytest.approx(expected_free, abs=1e-9)
@@ -298,16 +296,21 @@ def test_distance_lower_bounds_are_tight_for_separated_shapes():
     assert 0.94 <= low[0, 0] <= 1.0  # distance 1 within 6 %: the axes are 96
 
 
-def test_only_pairs_that_can_matter_get_exact_distances(monkeypatch):
-    """A far polytope next to a near one: its lower bound settles it, no exact query."""
-    queried = []
-    distance = PreparedObstacles.distance
+@pytest.fixture
+def queried(monkeypatch) -> list:
+    """The polytope of every exact distance query, in order."""
+    polytopes, distance = [], PreparedObstacles.distance
 
-    def counted(self, pool, segment, polytope, ends):
-        queried.append((segment, polytope))
-        return distance(self, pool, segment, polytope, ends)
+    def counted(self, ends, polytope):
+        polytopes.append(polytope)
+        return distance(self, ends, polytope)
 
     monkeypatch.setattr(PreparedObstacles, "distance", counted)
+    return polytopes
+
+
+def test_only_pairs_that_can_matter_get_exact_distances(queried):
+    """A far polytope next to a near one: its lower bound settles it, no exact query."""
     link = translating_link([1.0, 0.0, 0.0])
     near = np.array([[0.4, 0.0, z] for z in (0.0, 0.3)])
     far = np.array([[8.0, 0.0, z] for z in (0.0, 0.3)])
@@ -315,7 +318,7 @@ def test_only_pairs_that_can_matter_get_exact_distances(monkeypatch):
         queried.clear()
         result = speed_scaling(*link, [far, near], TS, solver=solver)
         assert result.binding == (0, 1) and 0.0 < result.delta < 1.0
-        assert {polytope for _, polytope in queried} == {1}
+        assert set(queried) == {1}
 
 
 def moving_robot(rng, steps, m=3, n=6):
@@ -350,17 +353,9 @@ def test_bounds_carried_between_steps_change_nothing(solver, seed):
             assert got.binding == want.binding
 
 
-def test_carried_bounds_save_exact_distances(monkeypatch):
+def test_carried_bounds_save_exact_distances(queried):
     """Points at nearly one distance in several directions: the k-DOP bounds (a few % loose)
     cannot tell them apart, the last step's exact distances less 1 mm of motion can."""
-    queried = []
-    distance = PreparedObstacles.distance
-
-    def counted(self, *arguments):
-        queried.append(arguments[1:3])
-        return distance(self, *arguments)
-
-    monkeypatch.setattr(PreparedObstacles, "distance", counted)
     angles = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)
     prepared = PreparedObstacles([[(1.0 + 0.004 * k) * np.cos(t), (1.0 + 0.004 * k) * np.sin(t),
                                    0.2] for k, t in enumerate(angles)])

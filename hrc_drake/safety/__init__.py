@@ -9,12 +9,7 @@
 """
 
 from hrc_drake.safety.config import SafetyConfig
-from hrc_drake.safety.distance import (
-    BACKENDS,
-    DEFAULT_BACKEND,
-    PreparedObstacles,
-    segment_polytope_distance,
-)
+from hrc_drake.safety.distance import PreparedObstacles, segment_polytope_distance
 from hrc_drake.safety.lp import SOLVERS, solve_closed_form, solve_scaling_lp
 from hrc_drake.safety.scaling import (
     ScalingResult,
@@ -26,8 +21,6 @@ from hrc_drake.safety.scaling import (
 )
 
 __all__ = [
-    "BACKENDS",
-    "DEFAULT_BACKEND",
     "SOLVERS",
     "PreparedObstacles",
     "SafetyConfig",

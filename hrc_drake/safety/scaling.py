@@ -1,8 +1,8 @@
 """One control step of the speed scaling: distances, rows, LP; and the hysteresis.
 
 `SpeedScalingSolver` is the hot path: built once, it keeps the LP program and
-the distance backend's scratch shapes, and takes `PreparedObstacles` (built
-once per occupancy update). `speed_scaling` is the stable one-call API.
+the last step's distance bounds, and takes `PreparedObstacles` (built once per
+occupancy update). `speed_scaling` is the stable one-call API.
 
 Exact pruning: a pair needs its exact distance only if it can bind or be the
 minimum free distance. Per pair a cheap lower bound on the distance
@@ -75,16 +75,10 @@ class SpeedScalingSolver:
         self.segment_count = segment_count
         self.solver = solver
         self._lp = ClpScalingLp() if solver == "clp" else None
-        self._pools: dict[str, object] = {}
         self._ones: dict[int, np.ndarray] = {}
         # (obstacles, ends, distance lower bounds there, drift since their k-DOP bounds): the
         # last step's bounds, exact for the pairs it settled, carried to the next step.
         self._carried: tuple | None = None
-
-    def _pool(self, obstacles: PreparedObstacles):
-        if obstacles.backend not in self._pools:
-            self._pools[obstacles.backend] = obstacles.make_segment_pool(self.segment_count)
-        return self._pools[obstacles.backend]
 
     def _total(self, array: np.ndarray) -> float:
         """The sum of ``array`` (non-finite when any entry is): one BLAS dot, the cheapest
@@ -178,7 +172,6 @@ class SpeedScalingSolver:
         d_low = np.maximum(free_low, 0.0)
         d_low *= d_low
         segments = ends.reshape(2, m, 3).transpose(1, 0, 2)  # segment i's [r_a, r_b]
-        pool = self._pool(obstacles)
         exact: dict[int, float] = {}  # pair -> exact distance
         exact_rows: set[int] = set()  # polytopes whose coefficients are exact
         best = [np.inf, upper, None]  # min free distance, min ratio d / a (delta), binding
@@ -206,7 +199,7 @@ class SpeedScalingSolver:
             delta (the closed form is the smallest ratio d / a, with exact a)."""
             i, j = divmod(flat, count)
             make_exact(j)
-            distance = obstacles.distance(pool, i, j, segments[i])
+            distance = obstacles.distance(segments[i], j)
             if distance != distance:
                 raise FloatingPointError(f"NaN distance for pair {(i, j)}")
             exact[flat] = distance
@@ -262,11 +255,11 @@ def distance_lower_bounds(ends: np.ndarray, obstacles: PreparedObstacles) -> np.
     return np.maximum.reduce(near_side[:, None, :] - obstacles.support[None, :, :], axis=2)
 
 
-def prepare_obstacles(polytopes, backend: str | None = None) -> PreparedObstacles:
+def prepare_obstacles(polytopes) -> PreparedObstacles:
     """`PreparedObstacles` from a list of (k, 3) arrays or objects with ``.vertices``."""
     if isinstance(polytopes, PreparedObstacles):
         return polytopes
-    return PreparedObstacles(list(polytopes), backend)
+    return PreparedObstacles(list(polytopes))
 
 
 def speed_scaling(r_a, r_b, J_a, J_b, clearance, qdot_nominal, polytopes, Ts,

@@ -18,7 +18,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrc_drake.human.polytope import Occupancy
 from hrc_drake.safety.config import SafetyConfig
-from hrc_drake.safety.distance import PreparedObstacles, as_vertices
+from hrc_drake.safety.distance import PreparedObstacles, as_vertices, segment_polytope_distance
 from hrc_drake.safety.scaling import (
     ScalingResult,
     SpeedScalingSolver,
@@ -80,6 +80,8 @@ class SpeedScaling(LeafSystem):
                 raise ValueError(f"static_obstacles[{i}] has non-finite vertices")
         self._prepared_for: tuple | None = None
         self._prepared: PreparedObstacles | None = None
+        # Load the compiled GJK now, not in the first control period of a real-time run.
+        segment_polytope_distance(np.zeros(3), np.ones(3), np.full((1, 3), 2.0))
         size = int(getattr(segment_kinematics, "num_positions", 6))
 
         self.DeclareAbstractInputPort("occupancy", AbstractValue.Make(Occupancy.invalid()))
