@@ -107,16 +107,6 @@ def test_enclosing_vertices_contain_any_set(seed, shape, subdivisions):
     assert np.all(supports(points, probe) <= supports(vertices, probe) + TOLERANCE)
 
 
-def test_direction_mesh_faces_close_a_round_polytope():
-    mesh = direction_mesh(2)
-    vertices = np.empty((len(mesh.triangles), 3))
-    enclosing_vertex_set(supports(PROBES, mesh.directions), mesh.triangles, mesh.inverses,
-                         vertices)
-    a, b, c = (vertices[mesh.faces[:, k]] for k in range(3))
-    volume = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0
-    assert volume == pytest.approx(ConvexHull(vertices).volume, rel=1e-3)
-
-
 def ring_run(points, radius, azimuths, elevations, turn=0.0, walk=0.0, sector=np.pi):
     triangles, _, neighbours = ring_mesh_topology(azimuths.size, elevations.size)
     points = np.asarray(points, dtype=float)[None]
@@ -169,21 +159,29 @@ def test_ring_prediction_contains_the_turned_and_walked_set(seed, turn, sector):
             assert (moved @ equations[:, :3].T + equations[:, 3]).max() <= TOLERANCE
 
 
+GRID = np.radians(np.arange(0, 360, 10.0)), np.radians([-50.0, -15.0, 15.0, 50.0])
+
+
+def test_ring_grid_faces_close_a_round_polytope():
+    _, _, _, vertices, _ = ring_run(np.zeros((1, 3)), 0.3, *GRID)  # a ball
+    faces = ring_mesh_topology(GRID[0].size, GRID[1].size)[1]
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    volume = np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0
+    assert volume == pytest.approx(ConvexHull(vertices).volume, rel=1e-3)
+
+
 def test_enclosing_excess_matches_its_definition():
     rng = np.random.default_rng(3)
-    mesh = direction_mesh(1)
-    vertices = rng.normal(size=(2, len(mesh.triangles), 3))
-    support = rng.normal(size=(2, len(mesh.directions)))
+    triangles, _, neighbours = ring_mesh_topology(GRID[0].size, GRID[1].size)
+    directions = ring_directions(*GRID)
+    vertices = rng.normal(size=(2, len(triangles), 3))
+    support = rng.normal(size=(2, len(directions)))
     out = np.empty(2)
-    enclosing_excess(vertices, support, mesh.directions, mesh.neighbours, out)
-    heights = np.einsum("ltc,twc->ltw", vertices, mesh.directions[mesh.neighbours])
-    np.testing.assert_allclose(out, (heights - support[:, mesh.neighbours]).max(axis=(1, 2)))
-    # A round set has the mesh's combinatorics: no vertex beyond a neighbouring plane.
-    round_support = supports(PROBES, mesh.directions)[None]
-    round_vertices = np.empty((1, len(mesh.triangles), 3))
-    enclosing_vertex_set(round_support[0], mesh.triangles, mesh.inverses, round_vertices[0])
-    enclosing_excess(round_vertices, round_support, mesh.directions, mesh.neighbours, out[:1])
-    assert out[0] <= 1e-9
+    enclosing_excess(vertices, support, directions, neighbours, out)
+    heights = np.einsum("ltc,twc->ltw", vertices, directions[neighbours])
+    np.testing.assert_allclose(out, (heights - support[:, neighbours]).max(axis=(1, 2)))
+    # A ball has the mesh's combinatorics: no vertex beyond a neighbouring plane.
+    assert ring_run(np.zeros((1, 3)), 0.3, *GRID)[4] <= 1e-9
 
 
 @pytest.mark.parametrize("turn, sector", [(0.0, 0.0), (0.4, 1.0), (2.0, np.pi), (np.pi, 0.3)])

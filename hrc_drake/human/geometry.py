@@ -157,23 +157,16 @@ def sphere_directions(subdivisions: int = 1) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DirectionMesh:
-    """Unit normals (k, 3), their triangulation of the sphere, and what is derived from it.
+    """Unit normals (k, 3) and their triangulation of the sphere, for the sweep's pruning.
 
     ``triangles`` (t, 3) index ``directions``; ``inverses`` (t, 3, 3) are the
-    inverses of each triangle's three normals (as rows); ``faces`` (f, 3)
-    index the t enclosing vertices (:func:`sweep.enclosing_vertex_set`) as outward triangles
-    (the faces of the fixed-normal polytope when its combinatorics are the
-    mesh's, which holds for round sets; for drawing and as a vertex graph).
-    ``neighbours`` (t, 3) index, per triangle, the far corner of each
-    triangle beside it: the planes its enclosing vertex is checked against
-    (:func:`sweep.enclosing_excess`).
+    inverses of each triangle's three normals (as rows), which give the t
+    enclosing vertices (:func:`sweep.enclosing_vertex_set`).
     """
 
     directions: np.ndarray
     triangles: np.ndarray
     inverses: np.ndarray
-    faces: np.ndarray
-    neighbours: np.ndarray
 
 
 def _dual_faces(directions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -207,7 +200,7 @@ def _triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
 
 
 def _read_only(mesh: "DirectionMesh") -> "DirectionMesh":
-    for array in (mesh.directions, mesh.triangles, mesh.inverses, mesh.faces, mesh.neighbours):
+    for array in (mesh.directions, mesh.triangles, mesh.inverses):
         array.setflags(write=False)
     return mesh
 
@@ -218,9 +211,7 @@ def direction_mesh(subdivisions: int) -> DirectionMesh:
     directions = sphere_directions(subdivisions)
     triangles = ConvexHull(directions).simplices.astype(np.int64)
     inverses = np.linalg.inv(directions[triangles])
-    faces = _dual_faces(directions, triangles)
-    neighbours = _triangle_neighbours(triangles)
-    return _read_only(DirectionMesh(directions, triangles, inverses, faces, neighbours))
+    return _read_only(DirectionMesh(directions, triangles, inverses))
 
 
 def ring_directions(azimuths: np.ndarray, elevations: np.ndarray) -> np.ndarray:
@@ -242,6 +233,11 @@ def ring_mesh_topology(
     Consecutive rings are joined by two triangles per azimuth step, the
     lowest and highest rings by fans to the poles; the combinatorics do not
     depend on where the azimuths and elevations lie, only on their counts.
+    ``faces`` (f, 3) index the t enclosing vertices as outward triangles (the
+    faces of the fixed-normal polytope when its combinatorics are the mesh's,
+    which holds for round sets; for drawing); ``neighbours`` (t, 3) index, per
+    triangle, the far corner of each triangle beside it: the planes its
+    enclosing vertex is checked against (:func:`sweep.enclosing_excess`).
     """
     a, e = azimuth_count, elevation_count
     ring = 2 + np.arange(e)[:, None] * a + np.arange(a)[None, :]

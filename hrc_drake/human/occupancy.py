@@ -194,12 +194,12 @@ def predict_occupancy(
         polygon = base_polygon(base_model, heading, limits.v_max * horizon, limits.omega_max,
                                horizon, settings.base_max_arc)
         if counts.max() * polygon.shape[0] <= settings.exact_up_to:
-            return [
-                Polytope(limb=name, vertices=vertices, faces=faces, human=human)
-                for name, limb_points, count in zip(names, points, counts, strict=True)
-                for vertices, faces in [convex_hull(minkowski_sum_planar(
-                    _rotate_z(limb_points[:count], heading), polygon) + shift)]
-            ]
+            polytopes = []
+            for name, limb_points, count in zip(names, points, counts, strict=True):
+                walked = minkowski_sum_planar(_rotate_z(limb_points[:count], heading), polygon)
+                vertices, faces = convex_hull(walked + shift)
+                polytopes.append(Polytope(limb=name, vertices=vertices, faces=faces, human=human))
+            return polytopes
     sector = _sector_half_angle(base_model, limits.omega_max * horizon)
     vertices, faces = _turn_and_walk(
         points, counts, radii, turn, limits.v_max * horizon, sector, settings
