@@ -122,8 +122,13 @@ def _closest_point_of_simplex(p, count):
 
 
 @njit(cache=True)
-def segment_hull_distance(r_a, r_b, vertices) -> float:
-    """Distance (m) between the segment [r_a, r_b] and conv(vertices) ((k, 3), k >= 1)."""
+def segment_hull_separation(r_a, r_b, vertices):
+    """Distance (m) between the segment [r_a, r_b] and conv(vertices) ((k, 3), k >= 1), and
+    the direction (3,) it was found along: the last GJK point ``x`` of ``conv(V) - S``.
+
+    For every unit ``n = -x / |x|``, ``min over S of n . s - max over V of n . v`` is at
+    least the returned distance, so ``n`` separates the sets (the separating-plane rows
+    take any such ``n``). The direction is zero when the sets touch or overlap."""
     a = (r_a[0], r_a[1], r_a[2])
     b = (r_b[0], r_b[1], r_b[2])
     x = (vertices[0, 0] - a[0], vertices[0, 1] - a[1], vertices[0, 2] - a[2])
@@ -135,7 +140,7 @@ def segment_hull_distance(r_a, r_b, vertices) -> float:
     for _ in range(MAX_ITERATIONS):
         xx = _dot(x, x)
         if xx <= TOUCH**2:
-            return 0.0
+            return 0.0, np.zeros(3)
         # The support point of D minimising x . w: the vertex lowest along x minus the
         # segment end highest along it.
         lowest, row = np.inf, 0
@@ -147,13 +152,13 @@ def segment_hull_distance(r_a, r_b, vertices) -> float:
         w = (vertices[row, 0] - end[0], vertices[row, 1] - end[1], vertices[row, 2] - end[2])
         lower = _dot(x, w)  # x . w / |x| is a lower bound on the distance
         if xx - lower <= 1e-15 * xx:  # converged: |x| and the lower bound agree
-            return xx**0.5
+            return xx**0.5, np.array([x[0], x[1], x[2]])
         seen = xx >= previous  # stalled (rounding): the bound is safe
         for k in range(count):
             if p[k][0] == w[0] and p[k][1] == w[1] and p[k][2] == w[2]:
                 seen = True
         if seen:
-            return max(0.0, lower) / xx**0.5
+            return max(0.0, lower) / xx**0.5, np.array([x[0], x[1], x[2]])
         previous = xx
         p[count] = w
         x, face = _closest_point_of_simplex(p, count + 1)
@@ -162,4 +167,10 @@ def segment_hull_distance(r_a, r_b, vertices) -> float:
         count = len(kept)
         for k in range(count):
             p[k] = kept[k]
-    return max(0.0, lower) / _dot(x, x) ** 0.5
+    return max(0.0, lower) / _dot(x, x) ** 0.5, np.array([x[0], x[1], x[2]])
+
+
+@njit(cache=True)
+def segment_hull_distance(r_a, r_b, vertices) -> float:
+    """Distance (m) between the segment [r_a, r_b] and conv(vertices) ((k, 3), k >= 1)."""
+    return segment_hull_separation(r_a, r_b, vertices)[0]
