@@ -18,6 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hrc_drake.robot.ramp import (
+    ramp_committed,
+    ramp_largest_override,
+    ramp_last_moving,
+    ramp_progress,
+)
+
 
 @dataclass
 class BrakingConfig:
@@ -70,3 +77,71 @@ def step_override(applied: float, command: float, period: float, config: Braking
     down = period / config.stop_time
     up = period / config.resume_time
     return float(np.clip(target, applied - down, applied + up))
+
+
+def committed_overrides(applied: float, pending, command: float, period: float,
+                        config: BrakingConfig) -> np.ndarray:
+    """The applied overrides no new command can change any more: (n + 2,) for a delay of
+    ``n`` periods.
+
+    ``applied`` is the override applied in the current period, ``pending`` the ``n``
+    commands waiting in the controller's delay line (oldest first) and ``command`` the one
+    the controller reads this period (it joins the line now). Entry ``i`` is the override
+    applied ``i`` periods from now; a command given now acts from entry ``n + 2`` on
+    (`StopProfile`). The same steps as `step_override`."""
+    pending = np.ascontiguousarray(pending, dtype=float).reshape(-1)
+    return ramp_committed(float(applied), pending, float(command), period / config.stop_time,
+                          period / config.resume_time)
+
+
+class StopProfile:
+    """The robot's motion from now if it is commanded ``delta`` once, then 0 (a stop).
+
+    The controller applies, ``i`` periods from now, the override ``a_i``: the
+    `committed_overrides` for ``i <= n + 1``, then ``x = clip(delta, lo, hi)`` (one
+    ramp step from ``a_{n+1}``: ``lo = max(0, a_{n+1} - down)``, ``hi = min(1, a_{n+1}
+    + up)``) and then the ramp to 0: ``a_{n+2+r} = max(0, x - r * down)``, ``down =
+    period / stop_time``. The path parameter advances by ``period * a_i`` in period ``i``.
+    Everything below is monotone in ``x``, hence in ``delta``: a larger command never
+    moves the robot less or stops it sooner. That is what lets a bound on ``delta`` be
+    found per constraint (`largest_override`), never assuming that a new command acts at
+    once. The arithmetic is compiled (`ramp_*`) for the certificate's kernel.
+    """
+
+    def __init__(self, committed: np.ndarray, period: float, config: BrakingConfig):
+        self.committed = np.ascontiguousarray(committed, dtype=float)
+        self.period = float(period)
+        self.down = self.period / config.stop_time
+        last = self.committed[-1]
+        self.lo = max(0.0, last - self.down)
+        self.hi = min(1.0, last + self.period / config.resume_time)
+        self.free_step = self.committed.size  # n + 2: the first period the command sets
+        self.cumulative = np.cumsum(self.committed) * self.period
+        #: Periods until standstill at the largest override: the motion ends before this.
+        self.max_steps = self.free_step + int(np.ceil(1.0 / self.down)) + 2
+
+    def final_override(self, delta: float) -> float:
+        """``x``: the override the command ``delta`` becomes in its period."""
+        return min(max(float(delta), self.lo), self.hi)
+
+    def last_moving_step(self, x: float) -> int:
+        """The last period (from now) in which the robot moves, or -1 if it never does."""
+        return ramp_last_moving(self.committed, float(x), self.down)
+
+    def progress(self, end_step: int, x: float) -> float:
+        """Path-parameter progress over periods ``0..end_step`` (s of path time)."""
+        return ramp_progress(self.cumulative, int(end_step), float(x), self.down, self.period)
+
+    def largest_override(self, start_step: int, end_step: int, budget: float) -> float:
+        """The largest ``x`` for which the robot is at rest from period ``start_step`` on, or
+        advances at most ``budget`` over periods ``0..end_step``; ``-inf`` if none (not even
+        the stop the committed overrides lead to)."""
+        return ramp_largest_override(self.committed, self.cumulative, int(start_step),
+                                     int(end_step), float(budget), self.down, self.period)
+
+    def command_bound(self, x_max: float) -> float:
+        """The largest command ``delta`` whose ``x`` is at most ``x_max``: ``inf`` when every
+        command is, ``-inf`` when none is."""
+        if x_max >= self.hi:
+            return np.inf
+        return x_max if x_max >= self.lo else -np.inf
