@@ -6,6 +6,9 @@ import numpy as np
 
 from hrc_drake.safety.lp import SOLVERS
 
+ROWS = ("plane", "paper")
+SEMANTICS = ("stop_before_contact", "keep_out")
+
 
 @dataclass
 class SafetyConfig:
@@ -22,6 +25,16 @@ class SafetyConfig:
     ``solver``: "clp" (LP in MathematicalProgram with ClpSolver) or "closed_form".
     ``max_rise_rate`` (1/s): delta may rise at most this much per second (smooth
     resumption); drops are immediate. 0 turns the limit off.
+    ``rows``: "plane" (separating-plane travel limits along the path, certified against
+    the braking model: `hrc_drake.safety.certification`) or "paper" (the rows (11)-(14)
+    with Ts at the commanded speed; keep_out only).
+    ``semantics``: "stop_before_contact" (ISO/TS 15066 5.5.4: the robot is at rest before
+    any part of a person can reach it; needs the time-sliced occupancy) or "keep_out"
+    (the paper: the moving robot never enters the occupancy of the whole horizon).
+    ``slices``: how many time slices the occupancy is predicted at, evenly spaced over the
+    horizon (1 for keep_out suffices; more slices follow the stop more closely).
+    With ``rows: plane`` the scenario's ``braking`` must be the controller's measured
+    response: the certificate relies on it instead of on ``stopping_time``.
     """
 
     stopping_time: float = 0.5
@@ -29,6 +42,9 @@ class SafetyConfig:
     hysteresis_threshold: float = 0.15
     solver: str = "clp"
     max_rise_rate: float = 2.0
+    rows: str = "plane"
+    semantics: str = "stop_before_contact"
+    slices: int = 6
 
     def validate(self, prefix: str = "safety") -> None:
         if not np.isfinite(self.stopping_time) or self.stopping_time <= 0.0:
@@ -39,3 +55,14 @@ class SafetyConfig:
                 raise ValueError(f"{prefix}.{name} must be a finite number >= 0, got {value!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"{prefix}.solver must be one of {SOLVERS}, got {self.solver!r}")
+        if self.rows not in ROWS:
+            raise ValueError(f"{prefix}.rows must be one of {ROWS}, got {self.rows!r}")
+        if self.semantics not in SEMANTICS:
+            raise ValueError(
+                f"{prefix}.semantics must be one of {SEMANTICS}, got {self.semantics!r}")
+        if self.rows == "paper" and self.semantics != "keep_out":
+            raise ValueError(f"{prefix}: rows 'paper' keep the paper's semantics; set "
+                             f"{prefix}.semantics to 'keep_out' or use rows 'plane'")
+        if not isinstance(self.slices, int) or isinstance(self.slices, bool) or not (
+                1 <= self.slices <= 32):
+            raise ValueError(f"{prefix}.slices must be an integer in 1..32, got {self.slices!r}")

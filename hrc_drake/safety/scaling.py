@@ -40,13 +40,15 @@ class ScalingResult:
     segment-polytope pairs, ``max(0, min(dist - clearance))`` in metres (``inf`` with no
     polytopes, 0 on failure); ``binding`` (segment index, polytope index) of the row that
     sets delta, or None when nothing limits it below its upper bound; ``status`` "ok",
-    "no obstacles", or why delta was forced to 0.
+    "no obstacles", or why delta was forced to 0; ``binding_slice`` the occupancy slice of
+    the binding row (-1: none, or rows without slices).
     """
 
     delta: float
     min_distance: float
     binding: tuple[int, int] | None
     status: str = "ok"
+    binding_slice: int = -1
 
     @staticmethod
     def failed(reason: str) -> ScalingResult:

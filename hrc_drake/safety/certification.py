@@ -1,0 +1,265 @@
+"""The speed scaling as a certificate: the motion a command leads to, checked in time.
+
+Each control step asks: if the robot is commanded ``delta`` now and 0 after, does it
+stay clear of everyone for as long as it moves? The motion is the braking model's
+(`hrc_drake.robot.braking.StopProfile`): the overrides already in the controller's
+delay line, then ``delta`` for one period, then the ramp to rest; no constraint assumes
+that the new command acts at once. Where the robot goes is the path itself (the
+path table, `hrc_drake.robot.path_sweep`), and how far each segment may travel towards
+a polytope is its separating-plane slack (`hrc_drake.safety.separation`).
+
+Semantics (``semantics``):
+
+- ``"stop_before_contact"`` (ISO/TS 15066 5.5.4, speed and separation monitoring):
+  the occupancy comes in time slices ``O_k``, everything the humans can reach by time
+  ``t_k``. While the robot moves between ``t_{k-1}`` and ``t_k`` it must stay clear of
+  ``O_k``, and it must be at rest by the last ``t_K``. A robot at rest may be reached.
+- ``"keep_out"`` (the paper): as long as the robot moves it stays clear of the
+  occupancy of the whole horizon (the last slice).
+
+Static obstacles of the cell bound the whole motion. Every constraint is monotone in
+``delta`` (a larger command never moves the robot less or stops it sooner), so each
+gives a bound ``delta <= b`` and the largest certified command is the smallest bound
+(the LP (25) over these rows; `ClpScalingLp` or the closed form). When no command is
+certified, not even 0, the result is 0 anyway: that is the stop certified at the step
+before (its slices still hold), so a certified fall-back always exists.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from hrc_drake.robot.braking import BrakingConfig, StopProfile, committed_overrides
+from hrc_drake.robot.path_sweep import PathSweepTable
+from hrc_drake.safety.config import SEMANTICS
+from hrc_drake.safety.distance import as_vertices
+from hrc_drake.safety.lp import SOLVERS, ClpScalingLp
+from hrc_drake.safety.scaling import ScalingResult
+from hrc_drake.safety.separation import certify_motion, nearest_free_distance
+
+#: Index of the static obstacles' group in `SlicedObstacles.group`.
+STATIC = -1
+
+
+class SlicedObstacles:
+    """The polytopes of one occupancy update, stacked once for every control step.
+
+    ``slices`` is a sequence of ``(time, polytopes)`` with increasing absolute times (s):
+    slice k holds everything the humans can reach up to ``time``; every slice lists the
+    same limbs in the same order (index ``j`` of one slice is the same limb in all).
+    ``static`` are the cell's obstacles. ``group`` (P,) gives each stacked polytope's
+    slice (``STATIC`` for the cell's), ``index`` its index within its slice (static ones
+    after the slice's polytopes, as the `SpeedScaling` binding output counts them).
+    """
+
+    def __init__(self, slices: Sequence, static: Sequence = ()):
+        self.times = np.array([float(time) for time, _ in slices])
+        if self.times.size and not np.all(np.diff(self.times) > 0.0):
+            raise ValueError(f"slice times must increase, got {self.times.tolist()}")
+        groups = [(k, tuple(polytopes)) for k, (_, polytopes) in enumerate(slices)]
+        sizes = {len(polytopes) for _, polytopes in groups}
+        if len(sizes) > 1:
+            raise ValueError(f"every slice must hold the same polytopes, got sizes {sizes}")
+        self.per_slice = sizes.pop() if sizes else 0
+        groups.append((STATIC, tuple(static)))
+        arrays, group, index = [], [], []
+        for k, polytopes in groups:
+            for j, polytope in enumerate(polytopes):
+                arrays.append(np.ascontiguousarray(as_vertices(polytope, f"slice {k}[{j}]")))
+                group.append(k)
+                index.append(j if k != STATIC else self.per_slice + j)
+        self.count = len(arrays)
+        self.group = np.array(group, dtype=np.int64)
+        self.index = np.array(index, dtype=np.int64)
+        sizes = np.array([len(a) for a in arrays], dtype=np.int64)
+        self.sizes = sizes
+        self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        self.vertices = np.concatenate(arrays) if arrays else np.zeros((0, 3))
+        self.finite = bool(np.all(np.isfinite(self.vertices)))
+        if arrays and self.finite:
+            self.low = np.minimum.reduceat(self.vertices, self.starts, axis=0)
+            self.high = np.maximum.reduceat(self.vertices, self.starts, axis=0)
+        else:
+            self.low = self.high = np.zeros((self.count, 3))
+        #: [begin, end) of each slice's polytopes and of the static ones (``STATIC``).
+        self.ranges = {}
+        for k in (*range(len(slices)), STATIC):
+            where = np.flatnonzero(self.group == k)
+            self.ranges[k] = (int(where[0]), int(where[-1]) + 1) if where.size else (0, 0)
+
+
+class MotionCertifier:
+    """The largest certified speed scaling of one control step (module docstring).
+
+    ``table`` is the path's `PathSweepTable`, ``clearance`` (m,) each segment's
+    (radius + margin), ``braking`` the controller's response, ``period`` the control
+    period, ``semantics`` one of `SEMANTICS`, ``solver`` "clp" or "closed_form".
+    """
+
+    def __init__(self, table: PathSweepTable, clearance, braking: BrakingConfig,
+                 period: float, semantics: str = "stop_before_contact",
+                 solver: str = "closed_form"):
+        if semantics not in SEMANTICS:
+            raise ValueError(f"semantics must be one of {SEMANTICS}, got {semantics!r}")
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+        if not (math.isfinite(period) and period > 0.0):
+            raise ValueError(f"period must be > 0, got {period!r}")
+        braking.validate("braking")
+        self.table = table
+        self.clearance = np.asarray(clearance, dtype=float)
+        self.braking = braking
+        self.period = float(period)
+        self.semantics = semantics
+        self.solver = solver
+        self._lp = ClpScalingLp() if solver == "clp" else None
+        self.segment_count = self.clearance.size
+        if table.samples.shape[0] != 2 * self.segment_count:
+            raise ValueError("the path table and the clearances disagree on the segments")
+
+    def command(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
+                command: float, obstacles: SlicedObstacles, stopped: bool,
+                hysteresis: float, rise: float = np.inf) -> ScalingResult:
+        """This step's command, with the hysteresis (paper Sec. V) for a robot at rest.
+
+        While the robot moves or brakes, any certified delta is taken (a slow-down, not a
+        stop). Once it is at rest (``stopped``: the last command was 0, and nothing is left
+        in the controller's delay line), it restarts only when a motion is certified with
+        every clearance raised by ``hysteresis`` (m): room to spare, so it does not restart
+        and stop again at the sensor rate. Arguments as `certify`.
+        """
+        pending = np.asarray(pending, dtype=float).reshape(-1)
+        at_rest = stopped and command <= 0.0 and applied <= 0.0 and not np.any(pending > 0.0)
+        if at_rest and hysteresis > 0.0:
+            margin = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
+                                  hysteresis)
+            if not margin.delta > 0.0:
+                return ScalingResult(0.0, margin.min_distance, margin.binding,
+                                     "held by the hysteresis", margin.binding_slice)
+        return self.certify(now, tau, ends, applied, pending, command, obstacles, rise)
+
+    def _constraints(self, now: float, obstacles: SlicedObstacles, profile: StopProfile):
+        """The constraints of this step as arrays for `certify_motion`: polytope ranges,
+        period ranges, rest-only flags. The slices the motion may touch (for keep_out the
+        last one over the whole motion), rest after the last slice (nothing is known
+        beyond it), and the static cell over the whole motion."""
+        times, ranges = obstacles.times, obstacles.ranges
+        begin, end, start, stop, rest = [], [], [], [], []
+        if times.size and obstacles.per_slice:  # nobody in the cell: no slice constrains
+            steps = np.floor((times - now) / self.period).astype(np.int64).tolist()
+            if self.semantics == "keep_out":
+                chosen = [(times.size - 1, 0)]
+            else:
+                chosen = [(k, 0 if k == 0 or steps[k - 1] < 0 else steps[k - 1])
+                          for k in range(times.size) if steps[k] >= 0]
+            for k, first_step in chosen:
+                begin.append(ranges[k][0])
+                end.append(ranges[k][1])
+                start.append(first_step)
+                stop.append(steps[k])
+                rest.append(False)
+            begin.append(0)
+            end.append(0)
+            start.append(max(steps[-1], 0))
+            stop.append(profile.max_steps)
+            rest.append(True)
+        begin.append(ranges[STATIC][0])
+        end.append(ranges[STATIC][1])
+        start.append(0)
+        stop.append(profile.max_steps)
+        rest.append(False)
+        as_int = np.array
+        return (as_int(begin, np.int64), as_int(end, np.int64), as_int(start, np.int64),
+                as_int(stop, np.int64), np.array(rest))
+
+    def certify(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
+                command: float, obstacles: SlicedObstacles, rise: float = np.inf,
+                extra_clearance: float = 0.0) -> ScalingResult:
+        """The largest certified ``delta`` in [0, 1] at clock time ``now``.
+
+        ``tau`` is the path parameter now, ``ends`` (2m, 3) the segments' end points there
+        ([r_a; r_b]), ``applied`` the override applied this period, ``pending`` the
+        commands in the controller's delay line (oldest first), ``command`` the command it
+        reads this period (the last step's result). ``rise`` bounds how far delta may rise
+        above ``command`` in one step (smooth resumption); a command below the slowest
+        override the ramp allows next (`StopProfile.lo`) moves the robot as that one
+        does, so the rise counts from there. ``extra_clearance`` (m) is added to every
+        segment's clearance (the hysteresis asks with a margin). ``binding`` names the
+        slice's limb (or a static obstacle after the slice's polytopes); the slice is in
+        ``binding_slice``; ``status`` is "ok", "at rest" (nothing committed, nothing
+        certified above 0), or why delta is 0.
+        """
+        ends = np.asarray(ends, dtype=float)
+        pending = np.asarray(pending, dtype=float).reshape(-1)
+        scalars = (now, tau, applied, command, extra_clearance)
+        if not (math.isfinite(sum(scalars)) and np.all(np.isfinite(ends))
+                and np.all(np.isfinite(pending))):
+            return ScalingResult.failed("non-finite input")
+        if ends.shape != (2 * self.segment_count, 3):
+            raise ValueError(f"ends must have shape ({2 * self.segment_count}, 3), "
+                             f"got {ends.shape}")
+        if not isinstance(obstacles, SlicedObstacles):
+            raise TypeError("obstacles must be SlicedObstacles")
+        if not obstacles.finite:
+            return ScalingResult.failed("non-finite polytope vertices")
+        if not rise >= 0.0:
+            raise ValueError(f"rise must be >= 0, got {rise!r}")
+        try:
+            return self._certify(now, tau, ends, applied, pending, command, obstacles, rise,
+                                 extra_clearance)
+        except Exception as error:  # fail safe: any trouble stops the robot
+            return ScalingResult.failed(f"error: {type(error).__name__}: {error}")
+
+    def _certify(self, now, tau, ends, applied, pending, command, obstacles, rise, extra):
+        table, m = self.table, self.segment_count
+        profile = StopProfile(
+            committed_overrides(applied, pending, command, self.period, self.braking),
+            self.period, self.braking)
+        upper = min(1.0, max(min(max(command, 0.0), 1.0), profile.lo) + rise)
+        constraints = self._constraints(now, obstacles, profile)
+        count = constraints[0].size
+        bounds = np.empty(count)
+        pair_segment = np.empty(count, dtype=np.int64)
+        pair_polytope = np.empty(count, dtype=np.int64)
+        exact = np.full((m, obstacles.count), -1.0)
+        clearance = self.clearance + extra
+        offset = table.offset(tau)
+        first = int(np.floor(offset / table.spacing))
+        certify_motion(ends, clearance, table.samples, first, table.window_size, table.pad,
+                       table.spacing, offset, obstacles.vertices, obstacles.starts,
+                       obstacles.sizes, obstacles.low, obstacles.high, *constraints,
+                       profile.committed, profile.cumulative, self.period, profile.down,
+                       profile.final_override(upper), bounds, pair_segment, pair_polytope,
+                       exact)
+        # Each bound on the override x as a row on the command: delta <= b.
+        rows = np.where(bounds >= profile.hi, np.inf,
+                        np.where(bounds >= profile.lo, bounds, -np.inf))
+        delta, status = self._solve(rows, upper)
+        last = obstacles.ranges.get(obstacles.times.size - 1, obstacles.ranges[STATIC])
+        min_distance = nearest_free_distance(
+            ends, clearance, obstacles.vertices, obstacles.starts, obstacles.sizes,
+            obstacles.low, obstacles.high, last[0], obstacles.count, exact)
+        binding, binding_slice = None, -1
+        tightest = int(rows.argmin()) if rows.size else 0
+        if rows.size and rows[tightest] < upper and rows[tightest] <= delta + 1e-9:
+            polytope = pair_polytope[tightest]
+            if polytope >= 0:
+                binding = (int(pair_segment[tightest]), int(obstacles.index[polytope]))
+                binding_slice = int(obstacles.group[polytope])
+        return ScalingResult(delta, float(max(min_distance, 0.0)), binding, status,
+                             binding_slice)
+
+    def _solve(self, bounds: np.ndarray, upper: float) -> tuple[float, str]:
+        """The LP over the rows ``delta <= bounds``; 0 with a status when none certifies."""
+        smallest = float(bounds.min()) if bounds.size else np.inf
+        if not smallest >= 0.0:
+            return 0.0, "no certified motion: the stop certified before"
+        if self._lp is None:
+            return min(upper, smallest), "ok"
+        solution = self._lp.solve_normalised(np.minimum(bounds, 2.0), upper)
+        if solution.status != "ok":
+            return 0.0, solution.status
+        return solution.delta, "ok"

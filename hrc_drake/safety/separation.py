@@ -1,0 +1,166 @@
+"""The certificate's inner loop, compiled: separating-plane travel limits along the path.
+
+For a segment S (clearance Delta) and a convex polytope O, any unit direction n with
+``n . s - max over O of n . y >= 0`` for s in S separates them (GJK's last direction
+is the best; beyond-the-paper item 2). Each end point e keeps the slack
+``n . r_e - max over O of n . y - Delta``; the capsule stays clear of O while neither
+end point travels further than its slack along -n (every point of a segment moves by a
+convex combination of its ends). How far it travels along the path is read from the
+path table (`hrc_drake.robot.path_sweep`): a scan from the current sample finds the
+first sample whose bound breaks either slack, so the curve of the path is accounted
+for, not linearised.
+
+`certify_motion` runs one control step's constraints (`hrc_drake.safety.certification`)
+in one call: pairs whose bounding-box distance exceeds how far the segment can move at
+all are skipped, and once a pair has limited a constraint the others are scanned only up
+to that limit.
+"""
+
+import numpy as np
+from numba import njit
+
+from hrc_drake.robot.ramp import ramp_largest_override, ramp_last_moving, ramp_progress
+from hrc_drake.safety.gjk import segment_hull_distance, segment_hull_separation
+
+#: numba caches a compiled function by its own file's time stamp, not by the compiled
+#: functions of other files it calls, which are built into it: editing one of these files
+#: must change this one too, or a stale kernel is loaded. Their SHA-256 prefixes, checked
+#: by tests/test_separation.py.
+KERNEL_SOURCES = {"safety/gjk.py": "93b965b8abd36438", "robot/ramp.py": "8d79b488b7789b03"}
+
+#: Progress (s of path time) taken off an allowed progress: strictly below the sample that
+#: broke a slack.
+_STRICT = 1e-12
+
+
+@njit(cache=True)
+def box_gap(ends, i, m, low, high, j) -> float:
+    """Distance between segment i's bounding box and polytope j's (a lower bound on theirs)."""
+    total = 0.0
+    for c in range(3):
+        seg_low = min(ends[i, c], ends[m + i, c])
+        seg_high = max(ends[i, c], ends[m + i, c])
+        gap = max(low[j, c] - seg_high, seg_low - high[j, c], 0.0)
+        total += gap * gap
+    return total**0.5
+
+
+@njit(cache=True)
+def first_violation(ends, i, m, clearance, samples, first, pad, block, limit):
+    """(distance, first violating sample) of segment i against the polytope ``block``: the
+    index (from ``first``) of the first sample, below ``limit``, at which an end point's
+    travel along the separating direction, plus the table's ``pad``, exceeds its slack;
+    ``limit`` when none does. Touching sets violate at 0."""
+    d, x = segment_hull_separation(ends[i], ends[m + i], block)
+    norm = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) ** 0.5
+    if d <= 0.0 or norm <= 0.0:
+        return d, 0
+    n0, n1, n2 = -x[0] / norm, -x[1] / norm, -x[2] / norm
+    top = -np.inf
+    for k in range(block.shape[0]):
+        value = n0 * block[k, 0] + n1 * block[k, 1] + n2 * block[k, 2]
+        if value > top:
+            top = value
+    found = limit
+    for e in (i, m + i):
+        level = n0 * ends[e, 0] + n1 * ends[e, 1] + n2 * ends[e, 2]
+        slack = level - top - clearance[i] - pad[e]
+        if slack < 0.0:
+            return d, 0
+        for s in range(found):
+            w = samples[e, first + s]
+            if level - (n0 * w[0] + n1 * w[1] + n2 * w[2]) > slack:
+                found = s
+                break
+    return d, found
+
+
+@njit(cache=True)
+def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset,
+                   vertices, starts, sizes, low, high,
+                   c_begin, c_end, c_start, c_stop, c_rest,
+                   committed, cumulative, period, down, x_up,
+                   bounds, pair_segment, pair_polytope, exact):
+    """Runs every constraint of one step; returns the largest certified free-period
+    override ``x`` (at most ``x_up``; below the ramp's lowest it certifies nothing).
+
+    Constraint c covers polytopes ``c_begin..c_end`` and the motion of periods
+    ``c_start..c_stop`` (`MotionCertifier`); ``c_rest[c]`` asks for rest from
+    ``c_start`` on. ``committed``/``cumulative`` are the `StopProfile`'s. Writes per
+    constraint its bound on ``x`` (``inf`` when it does not limit it up to the value
+    reached when it was checked) and the limiting pair, and ``exact`` (m, P) every
+    distance computed (-1 elsewhere).
+    """
+    m = clearance.shape[0]
+    # Direction-free bound on each segment's travel over the first s + 1 samples.
+    reach = np.empty((m, window))
+    for i in range(m):
+        far = 0.0
+        for s in range(window):
+            for e in (i, m + i):
+                w = samples[e, first + s]
+                moved = ((w[0] - ends[e, 0]) ** 2 + (w[1] - ends[e, 1]) ** 2
+                         + (w[2] - ends[e, 2]) ** 2) ** 0.5 + pad[e]
+                far = max(far, moved)
+            reach[i, s] = far
+    best = x_up
+    for c in range(c_begin.shape[0]):
+        bounds[c] = np.inf
+        pair_segment[c] = -1
+        pair_polytope[c] = -1
+        if ramp_last_moving(committed, best, down) < c_start[c]:
+            continue  # at rest by then, for every x up to the best so far
+        if c_rest[c]:
+            bounds[c] = ramp_largest_override(committed, cumulative, c_start[c], c_stop[c],
+                                              -np.inf, down, period)
+            best = min(best, bounds[c])
+            continue
+        need = ramp_progress(cumulative, c_stop[c], best, down, period)
+        limit = min(int(np.floor((offset + need) / spacing)) - first + 2, window)
+        checked = limit
+        for j in range(c_begin[c], c_end[c]):
+            block = vertices[starts[j]:starts[j] + sizes[j]]
+            for i in range(m):
+                if limit == 0:
+                    break
+                if box_gap(ends, i, m, low, high, j) - clearance[i] >= reach[i, limit - 1]:
+                    continue
+                d, found = first_violation(ends, i, m, clearance, samples, first, pad, block,
+                                           limit)
+                exact[i, j] = d
+                if found < limit:
+                    limit = found
+                    pair_segment[c], pair_polytope[c] = i, j
+        if limit < checked:
+            budget = (first + limit - 1) * spacing - offset - _STRICT
+            bounds[c] = ramp_largest_override(committed, cumulative, c_start[c], c_stop[c],
+                                              budget, down, period)
+            best = min(best, bounds[c])
+    return best
+
+
+@njit(cache=True)
+def nearest_free_distance(ends, clearance, vertices, starts, sizes, low, high, begin, end,
+                          exact) -> float:
+    """The smallest ``distance - clearance`` over polytopes ``begin..end`` (m): exact for the
+    nearest pair, the bounding-box bound (or a distance in ``exact``, -1 if unknown) for the
+    others; inf for none."""
+    m = clearance.shape[0]
+    best, best_i, best_j, best_exact = np.inf, -1, -1, False
+    for j in range(begin, end):
+        for i in range(m):
+            known = exact[i, j] >= 0.0
+            value = (exact[i, j] if known else box_gap(ends, i, m, low, high, j)) - clearance[i]
+            if value < best:
+                best, best_i, best_j, best_exact = value, i, j, known
+    if best_i >= 0 and not best_exact:
+        block = vertices[starts[best_j]:starts[best_j] + sizes[best_j]]
+        best = segment_hull_distance(ends[best_i], ends[m + best_i], block) - clearance[best_i]
+        for j in range(begin, end):  # the others' bounds may now be lower
+            for i in range(m):
+                if i == best_i and j == best_j:
+                    continue
+                known = exact[i, j] >= 0.0
+                value = (exact[i, j] if known else box_gap(ends, i, m, low, high, j))
+                best = min(best, value - clearance[i])
+    return best
