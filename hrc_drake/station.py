@@ -119,14 +119,19 @@ def build_diagram(
     predictor = builder.AddNamedSystem(
         "occupancy_predictor",
         OccupancyPredictor(
-            model, scenario.safety.stopping_time, sensor_period, scenario.human.base_model
+            model,
+            scenario.safety.stopping_time,
+            sensor_period,
+            scenario.human.base_model,
+            slices=scenario.safety.slices if scenario.safety.rows == "plane" else 1,
         ),
     )
     builder.Connect(pose_source.GetOutputPort("human_poses"), predictor.GetInputPort("human_poses"))
 
     kinematics = SegmentKinematics(make_irb140_plant(), segments, scenario.safety.margin)
     scaling = builder.AddNamedSystem(
-        "speed_scaling", SpeedScaling(kinematics, scenario.safety, period, obstacles)
+        "speed_scaling",
+        SpeedScaling(kinematics, scenario.safety, period, obstacles, path, scenario.braking),
     )
     response = builder.AddNamedSystem(
         "controller_response", ControllerResponse(scenario.braking, period)
@@ -135,6 +140,10 @@ def build_diagram(
     builder.Connect(predictor.GetOutputPort("occupancy"), scaling.GetInputPort("occupancy"))
     builder.Connect(source.GetOutputPort("q"), scaling.GetInputPort("q"))
     builder.Connect(source.GetOutputPort("v_nominal"), scaling.GetInputPort("v_nominal"))
+    builder.Connect(source.GetOutputPort("tau"), scaling.GetInputPort("tau"))
+    builder.Connect(
+        response.GetOutputPort("controller_state"), scaling.GetInputPort("controller_state")
+    )
     builder.Connect(scaling.GetOutputPort("speed_scaling"), response.GetInputPort("speed_scaling"))
     builder.Connect(
         response.GetOutputPort("applied_speed_scaling"), source.GetInputPort("speed_scaling")

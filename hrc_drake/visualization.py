@@ -32,6 +32,7 @@ _PALETTE = (
 )
 OBSTACLE_RGBA = Rgba(0.55, 0.55, 0.55, 0.6)
 PREDICTION_ALPHA = 0.25
+SLICE_ALPHA = 0.12
 BODY_ALPHA = 0.9
 
 
@@ -80,7 +81,8 @@ def draw_body(meshcat: Meshcat, path: str, limb_vertices: Mapping[str, np.ndarra
     return drawn
 
 
-def draw_polytopes(meshcat: Meshcat, path: str, polytopes: Iterable[Polytope]) -> list:
+def draw_polytopes(meshcat: Meshcat, path: str, polytopes: Iterable[Polytope],
+                   alpha: float = PREDICTION_ALPHA) -> list:
     """Draw predicted polytopes below ``path``, one child per polytope, coloured by limb."""
     drawn = []
     for index, polytope in enumerate(polytopes):
@@ -88,7 +90,7 @@ def draw_polytopes(meshcat: Meshcat, path: str, polytopes: Iterable[Polytope]) -
         if polytope.human is None:
             rgba = OBSTACLE_RGBA
         else:
-            rgba = limb_rgba(polytope.limb, PREDICTION_ALPHA)
+            rgba = limb_rgba(polytope.limb, alpha)
         if draw_mesh(meshcat, child, hull_mesh(polytope.vertices, polytope.faces), rgba):
             drawn.append(child)
     return drawn
@@ -106,6 +108,9 @@ class HumanOccupancyVisualizer(LeafSystem):
     Paths no longer drawn (a human left, fewer polytopes) are deleted. The
     bodies are drawn from ``human_poses`` through ``model.limb_vertices``: in
     simulation that is the sensor's (delayed) view, in a cell the tracker's.
+    The whole horizon's occupancy is drawn at ``{prefix}/occupancy``; with
+    ``draw_slices`` the earlier time slices too, each in its own folder
+    ``{prefix}/occupancy_slices/slice_<k>`` (fainter; toggle them in Meshcat's tree).
 
     .. pydrake_system::
 
@@ -115,9 +120,11 @@ class HumanOccupancyVisualizer(LeafSystem):
         - occupancy
     """
 
-    def __init__(self, meshcat: Meshcat, model, period: float, prefix: str = "hrc"):
+    def __init__(self, meshcat: Meshcat, model, period: float, prefix: str = "hrc",
+                 draw_slices: bool = True):
         super().__init__()
         self._meshcat = meshcat
+        self._draw_slices = draw_slices
         self._model = model
         self._prefix = prefix
         self._drawn: set = set()
@@ -137,6 +144,11 @@ class HumanOccupancyVisualizer(LeafSystem):
         if occupancy.valid:
             human_polytopes = [p for p in occupancy.polytopes if p.human is not None]
             drawn += draw_polytopes(self._meshcat, f"{self._prefix}/occupancy", human_polytopes)
+            earlier = occupancy.slices[:-1] if self._draw_slices else ()
+            for k, layer in enumerate(earlier):
+                polytopes = [p for p in layer.polytopes if p.human is not None]
+                drawn += draw_polytopes(self._meshcat, f"{self._prefix}/occupancy_slices/"
+                                        f"slice_{k}", polytopes, SLICE_ALPHA)
         for stale in self._drawn.difference(drawn):
             self._meshcat.Delete(stale)
         self._drawn = set(drawn)

@@ -28,16 +28,31 @@ class Polytope:
 
 
 @dataclass(frozen=True)
+class OccupancySlice:
+    """Everything the humans can occupy at any time up to ``time`` (absolute clock, s)."""
+
+    time: float
+    polytopes: tuple = ()
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+@dataclass(frozen=True)
 class Occupancy:
     """Everything the speed scaling must keep clear of, for one control step.
 
     ``valid = False`` (a stale or failed prediction) makes the speed scaling
     command 0. ``horizon`` is the longest prediction horizon used (s).
+    ``slices`` (increasing times) resolve it in time: slice k holds every point the
+    humans can reach up to its time, and every slice lists the same limbs in the same
+    order; ``polytopes`` are the last slice's (the whole horizon).
     """
 
     polytopes: tuple = ()
     horizon: float = 0.0
     valid: bool = True
+    slices: tuple = ()
 
     def __deepcopy__(self, memo):
         """Immutable: Drake clones abstract values by deep copy, and a copy may share it."""

@@ -30,6 +30,11 @@ class ControllerResponse(LeafSystem):
         - speed_scaling
         output_ports:
         - applied_speed_scaling
+        - controller_state
+
+    ``controller_state`` is the whole state ``[applied, c_{k-n}, ..., c_{k-1}]``: what the
+    speed scaling needs to know of the motion already committed (no new command acts
+    before the ones waiting in the line).
     """
 
     def __init__(self, config: BrakingConfig, period: float, initial_applied: float = 0.0):
@@ -46,10 +51,10 @@ class ControllerResponse(LeafSystem):
         state = np.full(1 + self.delay_steps, initial_applied)
         self._state = self.DeclareDiscreteState(state)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        # Only the applied value is an output; the delay line stays internal.
         self.DeclareVectorOutputPort(
             "applied_speed_scaling", BasicVector(1), self._calc_applied, {self.xd_ticket()}
         )
+        self.DeclareStateOutputPort("controller_state", self._state)
 
     def _calc_applied(self, context, output):
         output.SetAtIndex(0, context.get_discrete_state(self._state).GetAtIndex(0))

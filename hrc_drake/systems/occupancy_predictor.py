@@ -6,7 +6,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrc_drake.human.model import HumanModel
 from hrc_drake.human.occupancy import BASE_MODELS, SweepSettings, predict_occupancies
-from hrc_drake.human.polytope import Occupancy
+from hrc_drake.human.polytope import Occupancy, OccupancySlice
 from hrc_drake.human.poses import HumanPoses
 
 
@@ -19,7 +19,11 @@ class OccupancyPredictor(LeafSystem):
     plus the period during which this prediction is used. The prediction is
     computed in a periodic unrestricted update (and at initialization) and
     held in state; ``occupancy`` reads it, ``horizon`` is the longest horizon
-    used (0 with no humans). Fail safe: invalid poses, a measurement more than
+    used (0 with no humans). With ``slices = K`` the occupancy is also resolved in time
+    (``Occupancy.slices``): slice k, k = 1..K, holds everything each human can reach by
+    the absolute time ``t + (stopping_time + period) * k / K``, predicted from its
+    measurement over ``that time - times[i]``; the last slice is the whole horizon.
+    Fail safe: invalid poses, a measurement more than
     ``future_tolerance`` ahead of the clock, or any error give
     ``Occupancy.invalid()``, which stops the robot.
 
@@ -41,6 +45,7 @@ class OccupancyPredictor(LeafSystem):
         base_model: str = "unicycle",
         settings: SweepSettings | None = None,
         future_tolerance: float = 1e-3,
+        slices: int = 1,
     ):
         super().__init__()
         if not (np.isfinite(stopping_time) and stopping_time > 0.0):
@@ -49,6 +54,9 @@ class OccupancyPredictor(LeafSystem):
             raise ValueError(f"period must be > 0, got {period!r}")
         if base_model not in BASE_MODELS:
             raise ValueError(f"base_model must be one of {BASE_MODELS}, got {base_model!r}")
+        if not (isinstance(slices, int) and slices >= 1):
+            raise ValueError(f"slices must be an integer >= 1, got {slices!r}")
+        self._fractions = np.arange(1, slices + 1) / slices
         if not (np.isfinite(future_tolerance) and future_tolerance >= 0.0):
             raise ValueError(f"future_tolerance must be >= 0, got {future_tolerance!r}")
         self._model = model
@@ -87,17 +95,19 @@ class OccupancyPredictor(LeafSystem):
             if np.any(times > now + self._future_tolerance):
                 return Occupancy.invalid()
             ages = np.maximum(now - times, 0.0)
-            horizons = self._stopping_time + ages + self._period
-            polytopes = predict_occupancies(
-                self._model,
-                poses.configurations,
-                horizons,
-                self._base_model,
-                poses.ids,
-                self._settings,
+            ahead = (self._stopping_time + self._period) * self._fractions  # (K,)
+            slices = tuple(
+                OccupancySlice(
+                    now + offset,
+                    tuple(predict_occupancies(self._model, poses.configurations,
+                                              ages + offset, self._base_model, poses.ids,
+                                              self._settings)),
+                )
+                for offset in ahead
             )
-            longest = float(horizons.max()) if horizons.size else 0.0
-            return Occupancy(polytopes=tuple(polytopes), horizon=longest, valid=True)
+            longest = float(ages.max() + ahead[-1]) if ages.size else 0.0
+            return Occupancy(polytopes=slices[-1].polytopes, horizon=longest, valid=True,
+                             slices=slices)
         except Exception:  # noqa: BLE001 - any failure must stop the robot, not the diagram
             return Occupancy.invalid()
 

@@ -36,6 +36,7 @@ SCALAR_COLUMNS = (
     "tcp_speed",
     "tau",
     "cycle",
+    "binding_slice",
 )
 
 
@@ -45,9 +46,10 @@ class RunLogger(LeafSystem):
     ``kinematics`` (a ``SegmentKinematics``) gives the TCP speed ``|J_tcp v|``
     and the segment names; ``obstacle_names`` name the static obstacles the
     speed scaling sees after the occupancy's polytopes (binding index
-    ``>= len(occupancy.polytopes)``). ``cycles`` counts the completed path
-    cycles (tau wraps at the end of each). ``human_names`` label ``true_configurations``
-    (``len(human_names) * 12``; empty when nobody's truth is known).
+    ``>= len(occupancy.polytopes)``; ``binding`` is [segment, polytope, slice]).
+    ``cycles`` counts the completed path cycles (tau wraps at the end of each).
+    ``human_names`` label ``true_configurations`` (``len(human_names) * 12``; empty when
+    nobody's truth is known).
 
     .. pydrake_system::
 
@@ -83,7 +85,7 @@ class RunLogger(LeafSystem):
             ("speed_scaling", 1),
             ("applied_speed_scaling", 1),
             ("min_distance", 1),
-            ("binding", 2),
+            ("binding", 3),
             ("q", n),
             ("v", n),
             ("tau", 1),
@@ -122,7 +124,8 @@ class RunLogger(LeafSystem):
         tau = self._port("tau", context)[0]
         tcp_speed = float(np.linalg.norm(self._kinematics.tcp_jacobian(q) @ v))
         occupancy = self._port("occupancy", context)
-        segment, polytope = (int(round(x)) for x in self._port("binding", context))
+        segment, polytope, binding_slice = (
+            int(round(x)) for x in self._port("binding", context))
         self._rows.append(
             np.array(
                 [
@@ -133,6 +136,7 @@ class RunLogger(LeafSystem):
                     tcp_speed,
                     tau,
                     self._port("cycles", context)[0],
+                    binding_slice,
                 ]
             )
         )
