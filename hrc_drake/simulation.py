@@ -46,15 +46,27 @@ class RunResult:
     wall_time: float
 
 
-def body_clearance(log: dict, model, kinematics, stride: int = 25) -> float:
+def robot_moving(log: dict) -> np.ndarray:
+    """Per log row, whether the robot moves in that control period (its joints change
+    before the next row)."""
+    q = log["q"]
+    moving = np.zeros(len(q), dtype=bool)
+    moving[:-1] = np.any(q[1:] != q[:-1], axis=1)
+    return moving
+
+
+def body_clearance(log: dict, model, kinematics, stride: int = 25,
+                   rows: np.ndarray | None = None) -> float:
     """Smallest free distance (m) from a robot segment's capsule to a human's TRUE body.
 
-    Every ``stride``-th log row: the segments at the logged ``q`` against the
-    limbs of the logged true configurations (``model.limb_vertices``), i.e.
-    ``dist(segment, limb) - radius``. ``inf`` when nobody's truth was logged.
+    Every ``stride``-th log row (among ``rows``, a mask, when given): the segments at
+    the logged ``q`` against the limbs of the logged true configurations
+    (``model.limb_vertices``), i.e. ``dist(segment, limb) - radius``. ``inf`` when
+    nobody's truth was logged.
     """
     closest = np.inf
-    for row in range(0, len(log["time"]), stride):
+    chosen = np.arange(len(log["time"])) if rows is None else np.flatnonzero(rows)
+    for row in chosen[::stride]:
         r_a, r_b, _, _ = kinematics.evaluate(log["q"][row])
         for p in log["human_configurations"][row]:
             for vertices in model.limb_vertices(p).values():
@@ -111,9 +123,12 @@ def run_scenario(
         make_irb140_plant(), load_segments(scenario.robot.segments_path()), 0.0
     )
     summary = summarize(log, scenario.control_period)
-    summary["minimum_clearance_to_true_body"] = body_clearance(
-        log, scenario.human_model(), kinematics
-    )
+    moving = robot_moving(log)
+    model = scenario.human_model()
+    # Contact with a robot at rest is allowed under stop_before_contact (ISO/TS 15066
+    # 5.5.4); with a moving one never. Every moving row is checked.
+    summary["minimum_clearance_moving"] = body_clearance(log, model, kinematics, 1, moving)
+    summary["minimum_clearance_at_rest"] = body_clearance(log, model, kinematics, 25, ~moving)
     return RunResult(
         log=log,
         snapshots=list(handles.logger.snapshots),
@@ -172,7 +187,8 @@ def summary_text(summary: dict) -> str:
         f"time at full speed  {summary['time_at_full_speed']:.2f} s\n"
         f"time stopped        {summary['time_stopped']:.2f} s\n"
         f"minimum distance    {summary['minimum_distance']:.3f} m (to the prediction)\n"
-        f"minimum clearance   {summary['minimum_clearance_to_true_body']:.3f} m "
+        f"minimum clearance   {summary['minimum_clearance_moving']:.3f} m moving, "
+        f"{summary['minimum_clearance_at_rest']:.3f} m at rest "
         "(robot capsules to the true body)\n"
         f"wall-clock time     {summary['wall_time']:.1f} s\n"
     )

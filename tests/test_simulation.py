@@ -61,7 +61,8 @@ def test_outputs_are_written(run):
     assert 0.0 < summary["time_stopped"] < DURATION
     assert summary["minimum_distance"] == pytest.approx(np.nanmin(log["min_distance"]), abs=1e-6)
     assert (output / "replay.html").stat().st_size < 30e6
-    assert summary["minimum_clearance_to_true_body"] > 0.0
+    assert summary["minimum_clearance_moving"] > 0.0
+    assert np.isfinite(summary["minimum_clearance_at_rest"])
     assert "minimum clearance" in (output / "summary.txt").read_text()
 
 
