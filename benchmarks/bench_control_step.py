@@ -1,5 +1,9 @@
 """Timing of one control step of the speed scaling: segment Jacobians, distances, LP.
 
+First the certificate of the default rows ("plane", `MotionCertifier`): every slice of a
+time-resolved occupancy (``--slices K``), in a closed loop with the braking model (the
+controller's delay line and ramp follow the certified commands), then the paper's rows.
+
 For 1, 2, 4 and 8 humans around the IRB 140 on its case-study path, with Clp and with
 the closed form. The human polytopes are `hrc_drake.human.predict_occupancy` (horizon
 0.6 s); they are prepared once per occupancy update (`PreparedObstacles`, timed apart:
@@ -13,6 +17,7 @@ affected by other processes.
 Run: .venv/bin/python benchmarks/bench_control_step.py   (prints p50/p99 in microseconds)
 """
 
+import argparse
 import os
 import time
 
@@ -21,7 +26,10 @@ import numpy as np
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
+from hrc_drake.robot.braking import BrakingConfig, step_override
+from hrc_drake.robot.path_sweep import PathSweepTable
 from hrc_drake.safety import SOLVERS, PreparedObstacles, SpeedScalingSolver
+from hrc_drake.safety.certification import MotionCertifier, SlicedObstacles
 from hrc_drake.safety.lp import ClpScalingLp
 
 STEPS = 2000
@@ -46,12 +54,74 @@ def humans(count: int, rng) -> list:
     return polytopes
 
 
+def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6)):
+    """Slices of ``count`` workers ``distance`` m from the base, facing it, measured 0.05 s
+    ago: slice k covers (0.5 + 1/30) k / K s ahead (the predictor's spacing)."""
+    from hrc_drake.human import HumanModel, predict_occupancies
+
+    model = HumanModel()
+    configurations = []
+    for k in range(count):
+        bearing = -1.2 + 2.4 * k / max(count - 1, 1)
+        radius = rng.uniform(*distance)
+        p = np.zeros(12)
+        p[:3] = radius * np.cos(bearing), radius * np.sin(bearing), bearing + np.pi
+        p[7], p[11] = np.pi, np.pi
+        p[4:6] = rng.uniform(0.0, 1.0, size=2)
+        configurations.append(p)
+    ahead = (TS + 1 / 30) * np.arange(1, slices + 1) / slices
+    return [(offset, predict_occupancies(model, configurations, 0.05 + offset))
+            for offset in ahead]
+
+
+def bench_certificate(kinematics, path, slices: int, rng) -> None:
+    """The plane rows' certificate in a closed loop with the braking model."""
+    period, braking = 0.004, BrakingConfig()
+    pending_count = braking.delay_steps(period)
+    reach = (pending_count + 3 + np.ceil(braking.stop_time / period)) * period
+    start = time.perf_counter()
+    table = PathSweepTable(kinematics, path, period, reach)
+    print(f"plane rows, {slices} slices: path table built in "
+          f"{(time.perf_counter() - start) * 1e3:.0f} ms")
+    for count in (1, 2, 4):
+        sliced = sliced_humans(count, slices, rng)
+        start = time.perf_counter()
+        obstacles = SlicedObstacles(sliced)
+        stack = (time.perf_counter() - start) * 1e3
+        print(f"{count} human(s): {sum(len(p) for _, p in sliced)} polytopes in {slices} "
+              f"slices, stacked once per occupancy update in {stack:.2f} ms")
+        for solver in SOLVERS:
+            certifier = MotionCertifier(table, kinematics.clearance, braking, period,
+                                        solver=solver)
+            tau, applied, command = 0.0, 1.0, 1.0
+            pending = np.ones(pending_count)
+            samples, deltas = [], []
+            for step in range(STEPS):
+                now = (step % 8) * period  # eight steps per occupancy update, as at 30 Hz
+                begin = time.perf_counter()
+                r_a, r_b, _, _ = kinematics.evaluate(path.value(tau).ravel())
+                result = certifier.certify(now, tau, np.concatenate((r_a, r_b)), applied,
+                                           pending, command, obstacles, 2.0 * period)
+                samples.append(time.perf_counter() - begin)
+                deltas.append(result.delta)
+                tau = (tau + applied * period) % path.end_time()
+                applied = step_override(applied, pending[0] if pending.size else command,
+                                        period, braking)
+                pending = np.append(pending[1:], command)
+                command = result.delta if applied > 0.0 or result.delta > 0.0 else 0.4
+            print(f"  {solver:<12} one step {percentiles(samples)}   "
+                  f"delta min/mean {min(deltas):.3f}/{np.mean(deltas):.3f}")
+
+
 def percentiles(samples) -> str:
     p50, p99 = np.percentile(samples, [50, 99]) * 1e6
     return f"p50 {p50:7.1f} us   p99 {p99:7.1f} us"
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--slices", type=int, default=6, help="occupancy slices (plane rows)")
+    args = parser.parse_args()
     load = os.getloadavg()[0]
     print(f"load average {load:.1f} on "
           f"{os.cpu_count()} cores (figures scale with it)")
@@ -69,6 +139,8 @@ def main() -> None:
         samples.append(time.perf_counter() - begin)
     print(f"IRB 140: {m} segments; {STEPS} steps along the path; "
           f"Jacobians alone {percentiles(samples)}")
+    bench_certificate(kinematics, path, args.slices, rng)
+    print("paper rows (keep_out, Ts at the commanded speed):")
     for count in (1, 2, 4, 8):
         polytopes = humans(count, rng)
         vertices = sum(len(p.vertices) for p in polytopes)

@@ -1,0 +1,307 @@
+"""The speed scaling's certificate (plane rows): sound against the motion it certifies, and
+in a closed loop with admissible humans, the braking model and the path.
+
+Soundness is checked by brute force: the motion a certified command leads to (the
+controller's delay line, the command, then 0) is replayed period by period along the
+path, sampled finely, against the obstacles of the slice each instant falls in.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from hrc_drake.human import HumanModel
+from hrc_drake.human.motion import MotionSegment, admissible_motion
+from hrc_drake.human.poses import HumanPoses
+from hrc_drake.robot.braking import BrakingConfig, StopProfile, committed_overrides, step_override
+from hrc_drake.robot.irb140 import make_irb140_plant
+from hrc_drake.robot.path import load_path_config, make_path
+from hrc_drake.robot.path_sweep import PathSweepTable
+from hrc_drake.robot.segments import SegmentKinematics, load_segments
+from hrc_drake.safety.certification import MotionCertifier, SlicedObstacles
+from hrc_drake.safety.gjk import segment_hull_distance
+from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
+
+PERIOD = 0.004
+BRAKING = BrakingConfig()
+PENDING = BRAKING.delay_steps(PERIOD)
+MARGIN = 0.05
+KINEMATICS = SegmentKinematics(make_irb140_plant(), load_segments(), MARGIN)
+PATH = make_path(load_path_config())
+REACH = (PENDING + 3 + np.ceil(BRAKING.stop_time / PERIOD)) * PERIOD
+TABLE = PathSweepTable(KINEMATICS, PATH, PERIOD, REACH)
+M = len(KINEMATICS.names)
+
+
+def ends_at(tau: float) -> np.ndarray:
+    r_a, r_b, _, _ = KINEMATICS.evaluate(PATH.value(tau % PATH.end_time()).ravel())
+    return np.concatenate((r_a, r_b))
+
+
+def replay(tau, applied, pending, command, delta, steps=200):
+    """(times, path parameters) at the start of every period of the certified motion, and
+    the override applied in each."""
+    overrides = [applied]
+    for target in [*pending, command, delta] + [0.0] * steps:
+        overrides.append(step_override(overrides[-1], target, PERIOD, BRAKING))
+    overrides = np.array(overrides[:steps])
+    taus = tau + PERIOD * np.concatenate([[0.0], np.cumsum(overrides)])
+    return taus, overrides
+
+
+def clearance_between(tau_a, tau_b, polytopes, clearance, samples=4):
+    """Smallest free distance of the capsules along the path between two parameters."""
+    worst = np.inf
+    for tau in np.linspace(tau_a, tau_b, samples):
+        ends = ends_at(tau)
+        for vertices in polytopes:
+            for i in range(M):
+                d = segment_hull_distance(ends[i], ends[M + i], vertices)
+                worst = min(worst, d - clearance[i])
+    return worst
+
+
+def random_polytope(rng, centre, size):
+    return centre + rng.uniform(-size, size, (12, 3))
+
+
+@st.composite
+def certificate_cases(draw):
+    tau = draw(st.floats(0.0, 8.0, exclude_max=True))
+    applied = draw(st.sampled_from([0.0, 1.0]) | st.floats(0.0, 1.0))
+    steady = draw(st.booleans())
+    pending = [applied] * PENDING if steady else draw(
+        st.lists(st.floats(0.0, 1.0), min_size=PENDING, max_size=PENDING))
+    command = draw(st.floats(0.0, 1.0))
+    slices = draw(st.integers(1, 6))
+    spacing = draw(st.floats(0.03, 0.15))
+    offset = draw(st.floats(-0.05, 0.05))
+    semantics = draw(st.sampled_from(["stop_before_contact", "keep_out"]))
+    seed = draw(st.integers(0, 2**31))  # vertex noise only; placement is drawn below
+    direction = np.array(draw(st.tuples(*[st.floats(-1.0, 1.0)] * 3)))
+    distance = draw(st.floats(0.15, 1.2))
+    growth = draw(st.floats(0.0, 0.3))
+    return (tau, applied, pending, command, slices, spacing, offset, semantics, seed,
+            direction, distance, growth)
+
+
+@settings(deadline=None, max_examples=40, suppress_health_check=[HealthCheck.too_slow])
+@given(case=certificate_cases())
+def test_certified_motion_stays_clear_of_each_slice_while_it_moves(case):
+    (tau, applied, pending, command, slices, spacing, offset, semantics, seed, direction,
+     distance, growth) = case
+    rng = np.random.default_rng(seed)
+    ends = ends_at(tau)
+    norm = np.linalg.norm(direction)
+    direction = direction / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
+    centre = ends[M - 1] + direction * distance  # near the tool
+    base = random_polytope(rng, centre, 0.1)
+    times = offset + spacing * np.arange(1, slices + 1)
+    layers = [(t, [base + (base - centre) * growth * k]) for k, t in enumerate(times)]
+    fence = np.array([[-1.2, -1.5, 0.0], [-1.2, 1.5, 0.0], [-1.2, 0.0, 1.8], [-1.25, 0, 0.9]])
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD, semantics)
+    obstacles = SlicedObstacles(layers, [fence])
+    result = certifier.certify(0.0, tau, ends, applied, pending, command, obstacles)
+    assert 0.0 <= result.delta <= 1.0
+    if result.status != "ok":
+        assert result.delta == 0.0
+        return
+    taus, overrides = replay(tau, applied, pending, command, result.delta)
+    for step, override in enumerate(overrides):
+        if override <= 0.0:
+            continue
+        start, end = step * PERIOD, (step + 1) * PERIOD
+        assert end <= times[-1] + PERIOD or semantics == "keep_out" and end <= times[-1] + (
+            PERIOD), "moving after the last slice"
+        if semantics == "keep_out":
+            current = [layers[-1][1][0]]
+        else:  # every slice whose interval the period overlaps
+            current = [v for k, (t, (v,)) in enumerate(layers)
+                       if t > start and (k == 0 or layers[k - 1][0] < end)]
+        worst = clearance_between(taus[step], taus[step + 1], current + [fence],
+                                  KINEMATICS.clearance)
+        assert worst >= -1e-9, (step, worst)
+
+
+def test_a_near_obstacle_slows_the_robot_and_a_far_one_does_not():
+    tau = 3.8  # between the rack and the box: the tool moves ~0.5 m/s
+    ends = ends_at(tau)
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD)
+    pending = [1.0] * PENDING
+
+    ahead = ends_at(tau + 0.05)[2 * M - 1] - ends[2 * M - 1]  # where the tool is going
+    ahead /= np.linalg.norm(ahead)
+
+    def delta_with(distance):
+        box = ends[2 * M - 1] + distance * ahead + np.random.default_rng(0).uniform(
+            -0.05, 0.05, (8, 3))
+        layers = [(0.1 * k, [box]) for k in range(1, 7)]
+        return certifier.certify(0.0, tau, ends, 1.0, pending, 1.0,
+                                 SlicedObstacles(layers)).delta
+
+    far, near = delta_with(3.0), delta_with(0.25)
+    assert far == 1.0
+    assert near < 1.0
+
+
+def test_nothing_certified_gives_zero_with_a_reason():
+    tau = 2.0
+    ends = ends_at(tau)
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD)
+    touching = ends[M - 1] + np.random.default_rng(1).uniform(-0.02, 0.02, (8, 3))
+    result = certifier.certify(0.0, tau, ends, 1.0, [1.0] * PENDING, 1.0,
+                               SlicedObstacles([(0.5, [touching])]))
+    assert result.delta == 0.0
+    assert result.status.startswith("no certified motion")
+    at_rest = certifier.certify(0.0, tau, ends, 0.0, [0.0] * PENDING, 0.0,
+                                SlicedObstacles([(0.5, [touching])]))
+    assert at_rest.delta == 0.0
+
+
+def test_non_finite_input_fails_safe():
+    ends = ends_at(1.0)
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD)
+    obstacles = SlicedObstacles([(0.5, [np.full((4, 3), 5.0)])])
+    bad = ends.copy()
+    bad[0, 0] = np.nan
+    assert certifier.certify(0.0, 1.0, bad, 1.0, [1.0] * PENDING, 1.0, obstacles).delta == 0.0
+    assert certifier.certify(0.0, np.inf, ends, 1.0, [1.0] * PENDING, 1.0,
+                             obstacles).delta == 0.0
+    nan_vertices = SlicedObstacles([(0.5, [np.full((4, 3), np.nan)])])
+    assert certifier.certify(0.0, 1.0, ends, 1.0, [1.0] * PENDING, 1.0,
+                             nan_vertices).delta == 0.0
+
+
+def test_the_clp_program_and_the_closed_form_agree():
+    rng = np.random.default_rng(3)
+    certifiers = [MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD, solver=s)
+                  for s in ("clp", "closed_form")]
+    for _ in range(40):
+        tau = rng.uniform(0, 8)
+        ends = ends_at(tau)
+        box = ends[M - 1] + rng.uniform(0.2, 0.8) * rng.normal(size=3) + rng.uniform(
+            -0.1, 0.1, (8, 3))
+        obstacles = SlicedObstacles([(0.08 * k, [box * (1 + 0.02 * k)]) for k in range(1, 7)])
+        state = (rng.uniform(), list(rng.uniform(size=PENDING)), rng.uniform())
+        clp, closed = (c.certify(0.0, tau, ends, *state, obstacles).delta for c in certifiers)
+        assert clp == pytest.approx(closed, abs=1e-9)
+
+
+def test_stop_profile_matches_the_controller_period_by_period():
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        applied, command, delta = rng.uniform(size=3)
+        pending = rng.uniform(size=PENDING)
+        profile = StopProfile(committed_overrides(applied, pending, command, PERIOD, BRAKING),
+                              PERIOD, BRAKING)
+        _, overrides = replay(0.0, applied, pending, command, delta, steps=150)
+        x = profile.final_override(delta)
+        for end in (0, 10, PENDING + 1, PENDING + 5, 100, 149):
+            assert profile.progress(end, x) == pytest.approx(PERIOD * overrides[:end + 1].sum(),
+                                                             abs=1e-12)
+        moving = np.flatnonzero(overrides > 1e-12)
+        last = moving[-1] if moving.size else -1
+        assert last <= profile.last_moving_step(x) <= last + 1
+
+
+def test_largest_override_is_the_supremum_of_the_allowed_overrides():
+    rng = np.random.default_rng(5)
+    grid = np.linspace(0.0, 1.0, 401)
+    for _ in range(100):
+        profile = StopProfile(committed_overrides(rng.uniform(), rng.uniform(size=PENDING),
+                                                  rng.uniform(), PERIOD, BRAKING),
+                              PERIOD, BRAKING)
+        start = int(rng.integers(0, 110))
+        end = int(rng.integers(start, 140))
+        budget = rng.uniform(0.0, 0.3)
+        x_max = profile.largest_override(start, end, budget)
+        allowed = [profile.last_moving_step(x) < start or profile.progress(end, x) <= budget
+                   for x in grid]
+        for x, ok in zip(grid, allowed, strict=True):
+            assert ok == (x <= x_max) or abs(x - x_max) < 1e-6
+
+
+# --- closed loop: admissible humans, the predictor, the certificate, the braking model ---
+
+
+MODEL = HumanModel()
+PREDICTORS = {}
+
+
+def predictor(base_model: str, sensor_period: float, slices: int) -> OccupancyPredictor:
+    key = (base_model, sensor_period, slices)
+    if key not in PREDICTORS:
+        PREDICTORS[key] = OccupancyPredictor(MODEL, 0.5, sensor_period, base_model,
+                                             slices=slices)
+    return PREDICTORS[key]
+
+
+def body_clearance(ends, p) -> float:
+    worst = np.inf
+    for vertices in MODEL.limb_vertices(p).values():
+        for i in range(M):
+            d = segment_hull_distance(ends[i], ends[M + i], vertices)
+            worst = min(worst, d - KINEMATICS.radii[i])
+    return worst
+
+
+@st.composite
+def closed_loop_cases(draw):
+    base_model = draw(st.sampled_from(["unicycle", "omnidirectional"]))
+    distance = draw(st.floats(1.0, 3.5))
+    bearing = draw(st.floats(-1.4, 1.4))
+    p0 = np.zeros(12)
+    p0[:2] = distance * np.cos(bearing), distance * np.sin(bearing)
+    p0[2] = bearing + np.pi + draw(st.floats(-0.6, 0.6))
+    p0[[7, 11]] = np.pi
+    p0[[4, 5, 8, 9]] = draw(st.tuples(*[st.floats(0.0, 0.8)] * 4))
+    fraction = st.sampled_from([-1.0, 1.0]) | st.floats(-1.0, 1.0)
+    segments = draw(st.lists(st.builds(
+        MotionSegment, duration=st.floats(0.1, 0.8),
+        rates=st.lists(fraction, min_size=10, max_size=10),
+        speed=st.sampled_from([0.0, 1.0]) | st.floats(0.0, 1.0),
+        bearing=st.floats(-np.pi, np.pi)), min_size=1, max_size=4))
+    tau = draw(st.floats(0.0, 8.0, exclude_max=True))
+    rate = draw(st.sampled_from([15.0, 30.0, 60.0]))
+    latency = draw(st.floats(0.0, 0.1))
+    slices = draw(st.integers(1, 8))
+    semantics = draw(st.sampled_from(["stop_before_contact", "keep_out"]))
+    return base_model, p0, segments, tau, rate, latency, slices, semantics
+
+
+@pytest.mark.slow
+@settings(deadline=None, max_examples=12, suppress_health_check=[HealthCheck.too_slow])
+@given(case=closed_loop_cases())
+def test_no_admissible_human_touches_the_moving_robot(case):
+    """The Diagram's loop, period by period: the robot starts at rest; the step at ``now``
+    reads the prediction made at the previous sensor update (``now - P``) from the sample
+    delivered at the update before (``now - 2P``, measured ``latency`` earlier)."""
+    base_model, p0, segments, tau, rate, latency, slices, semantics = case
+    motion = admissible_motion(MODEL, p0, segments, base_model)
+    sensor_period = 1.0 / rate
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD, semantics)
+    prediction = predictor(base_model, sensor_period, slices)
+    applied, pending, command, stopped, obstacles = 0.0, [0.0] * PENDING, 0.0, True, None
+    steps_per_update = int(round(sensor_period / PERIOD))
+    for step in range(int(2.0 / PERIOD)):
+        now = step * PERIOD
+        if step % steps_per_update == 0:
+            predicted = max(now - sensor_period, 0.0)
+            measured = max(predicted - sensor_period, 0.0) - latency
+            poses = HumanPoses(motion(measured)[None], np.array([measured]))
+            occupancy = prediction.predict(poses, predicted)
+            obstacles = SlicedObstacles([(s.time, s.polytopes) for s in occupancy.slices])
+        ends = ends_at(tau)
+        result = certifier.command(now, tau, ends, applied, pending, command, obstacles,
+                                   stopped, 0.15, 2.0 * PERIOD)
+        if applied > 0.0:
+            following = ends_at(tau + applied * PERIOD)
+            for robot in (ends, following):
+                for t in (now, now + PERIOD):
+                    assert body_clearance(robot, motion(t)) > 0.0, (now, semantics)
+        tau += applied * PERIOD
+        applied = step_override(applied, pending[0], PERIOD, BRAKING)
+        pending = pending[1:] + [command]
+        command = result.delta
+        stopped = command <= 0.0
