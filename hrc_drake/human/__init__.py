@@ -1,7 +1,8 @@
 """The kinematic human model, its fit to skeleton keypoints, and the
 prediction of the space it can occupy within a horizon."""
 
-from hrc_drake.human.fit import FitError, fit_configuration
+from hrc_drake.human.calibration import BodyCalibration, CalibratedBody
+from hrc_drake.human.fit import FitError, FitResult, fit_configuration, fit_keypoints
 from hrc_drake.human.limits import HumanLimits, is_admissible, project_to_limits
 from hrc_drake.human.model import KEYPOINTS, LIMBS, BodyDimensions, HumanModel
 from hrc_drake.human.occupancy import (
@@ -17,7 +18,10 @@ from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanPoses
 __all__ = [
     "BASE_MODELS",
     "CONFIGURATION_SIZE",
+    "BodyCalibration",
+    "CalibratedBody",
     "FitError",
+    "FitResult",
     "KEYPOINTS",
     "LIMBS",
     "BodyDimensions",
@@ -29,6 +33,7 @@ __all__ = [
     "SweepSettings",
     "body_polytopes",
     "fit_configuration",
+    "fit_keypoints",
     "is_admissible",
     "predict_occupancies",
     "predict_occupancy",

@@ -14,10 +14,13 @@ at ``(a1, a2)``, and ``a4`` between its bounds. Every candidate is therefore
 admissible, and the fit is the best admissible one rather than an
 unconstrained one clamped afterwards. ``rho`` is bounded by (16) the same way.
 Tracking (``initial``: the previous fit) refines both arms from it in one
-least squares; an arm it does not explain, or every arm of a cold fit, is
-refined from the two closed-form solutions (elbow and forearm directions)
-and, if still poor, from the best few of a coarse grid. Leg keypoints are
-not fitted (the model's legs do not walk) but count in the residual.
+least squares; an arm it does not explain is refined from the two
+closed-form solutions (elbow and forearm directions); a cold fit (no
+``initial``) also tries the best few of a coarse grid. The legs' keypoints
+(knees, ankles, feet) are neither fitted nor counted: the model's legs do not
+walk (the lower body's polytope covers a stride), so the residual is the
+upper body's. A keypoint that jumps (``outlier_error``) is left out of a
+second fit, and its error still reported.
 
 Cost: the kinematics is written out in closed form for the torso (one
 chain for every keypoint off the forearms) and for an arm in its shoulder
@@ -29,6 +32,7 @@ chains are checked against the model's own (``HumanModel.chains``,
 ``HumanModel.local_keypoints``) when built, so they are the model's geometry.
 """
 
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -59,6 +63,10 @@ TORSO_KEYPOINTS = (
     "shoulder_right",
 )
 ARM_KEYPOINTS = ("elbow", "wrist", "hand", "handtip")
+IGNORED_KEYPOINTS = tuple(
+    f"{part}_{side}" for part in ("knee", "ankle", "foot") for side in ARM_OFFSETS
+)
+"""Leg keypoints the model has no DOF for: not fitted, not in the residual."""
 MINIMUM_KEYPOINTS = ("shoulder_left", "shoulder_right")
 """Also needed: ``pelvis`` or both hips."""
 SHOULDERS = tuple(f"shoulder_{side}" for side in ARM_OFFSETS)
@@ -282,7 +290,7 @@ def _check_keypoints(model, keypoints: dict) -> dict:
         return {
             name: point
             for name, point in zip(keypoints, stacked, strict=True)
-            if name in model.local_keypoints
+            if name in model.local_keypoints and name not in IGNORED_KEYPOINTS
         }
     used = {}
     for name, position in keypoints.items():
@@ -291,7 +299,7 @@ def _check_keypoints(model, keypoints: dict) -> dict:
             raise FitError(f"keypoint {name!r} must be a 3-vector, got shape {point.shape}")
         if not np.all(np.isfinite(point)):
             raise FitError(f"keypoint {name!r} is not finite: {point.tolist()}")
-        if name in model.local_keypoints:
+        if name in model.local_keypoints and name not in IGNORED_KEYPOINTS:
             used[name] = point
     return used
 
@@ -518,7 +526,7 @@ def _refine_arms(problems: list, starts: list, budget: _Budget) -> list:
     ]
 
 
-def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget):
+def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget, grid: bool):
     """An arm the previous fit does not explain: from the closed-form seeds, then a grid."""
     acceptable = len(problem.names) * ARM_REFIT_RMS**2
     exact = len(problem.names) * ARM_EXACT_RMS**2
@@ -533,7 +541,7 @@ def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget)
                 best_u, best_cost = u, cost
             if best_cost < exact:
                 break
-    if best_cost > acceptable and (best_u is None or budget.left > 0):
+    if grid and best_cost > acceptable and (best_u is None or budget.left > 0):
         # The arm's limits allow two branches for one elbow position, so the
         # seeds come from a grid over all four coordinates, best few refined.
         grid_cost = np.sum(problem.residuals(_ARM_SEEDS) ** 2, axis=1)
@@ -579,33 +587,31 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
     cost = 0.0
     for problem, (u, arm_cost) in zip(problems, fits, strict=True):
         if arm_cost > len(problem.names) * ARM_REFIT_RMS**2:
-            u, arm_cost = _search_arm(problem, u, arm_cost, budget)
+            u, arm_cost = _search_arm(problem, u, arm_cost, budget, grid=initial is None)
         offset = ARM_OFFSETS[problem.side]
         p[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
         cost += arm_cost
     return p, cost, {name for problem in problems for name in problem.names}
 
 
-def fit_configuration(model, keypoints: dict, initial=None) -> tuple[np.ndarray, float]:
-    """The admissible configuration ``p`` (12,) best fitting ``keypoints``, and the residual.
+@dataclass(frozen=True)
+class FitResult:
+    """A fit: the configuration, its RMS residual (m) over the keypoints fitted, and the
+    error (m) of every upper-body keypoint given, the ``outliers`` (left out) included."""
 
-    ``keypoints``: Azure Kinect joint names (lower case) -> (3,) world
-    positions (m, z up); names the model does not define (nose, eyes, thumbs)
-    are ignored and missing ones are not fitted. At least ``shoulder_left``,
-    ``shoulder_right`` and ``pelvis`` (or both hips) are needed, else
-    :class:`FitError`. An arm without keypoints keeps its angles from
-    ``initial`` (the previous fit, which also warm-starts the search) or hangs
-    straight. The residual is the RMS distance (m) between the given
-    keypoints and the model's keypoints at ``p``.
-    """
-    points = _check_keypoints(model, keypoints)
-    missing = [name for name in MINIMUM_KEYPOINTS if name not in points]
-    if missing:
-        raise FitError(f"missing keypoints {missing}: cannot fit the torso")
-    if initial is not None:
-        initial = np.asarray(initial, dtype=float)
-        if initial.shape != (CONFIGURATION_SIZE,) or not np.all(np.isfinite(initial)):
-            raise FitError(f"initial must be a finite ({CONFIGURATION_SIZE},) configuration")
+    configuration: np.ndarray
+    residual: float
+    errors: dict
+    outliers: tuple = ()
+
+    @property
+    def max_error(self) -> float:
+        """The largest keypoint error (m): what the occupancy's margin must cover."""
+        return max(self.errors.values(), default=0.0)
+
+
+def _fit(model, points: dict, initial) -> tuple[np.ndarray, float]:
+    """The fit of ``points`` (checked, at least the minimum): p and its RMS residual."""
     p = _neutral_configuration() if initial is None else initial.copy()
     budget = _Budget(FIT_EVALUATIONS)
     p[:4] = _fit_torso(model, points, _torso_start(model, points, initial), budget)
@@ -619,3 +625,80 @@ def fit_configuration(model, keypoints: dict, initial=None) -> tuple[np.ndarray,
     targets = np.array([points[name] for name in body])
     cost = arms_cost + float(np.sum((fitted - targets) ** 2))
     return p, float(np.sqrt(cost / len(points)))
+
+
+def _keypoint_errors(model, points: dict, p: np.ndarray) -> dict:
+    """Distance (m) between each given keypoint and the model's at ``p``."""
+    chain = _torso_chain(model)
+    arm_names = {f"{part}_{side}" for part in ARM_KEYPOINTS for side in ARM_OFFSETS}
+    body = [name for name in points if name not in arm_names]
+    errors = {}
+    if body:
+        fitted = chain(p[None, :4])[0][chain.rows(body)]
+        targets = np.array([points[name] for name in body])
+        errors.update(zip(body, np.linalg.norm(fitted - targets, axis=1).tolist(), strict=True))
+    torso_rotation = _torso_rotation(p[THETA], p[RHO])
+    shoulders = chain(p[None, :4])[0][chain.rows(SHOULDERS)]
+    for side, shoulder in zip(ARM_OFFSETS, shoulders, strict=True):
+        names = tuple(f"{part}_{side}" for part in ARM_KEYPOINTS if f"{part}_{side}" in points)
+        if names:
+            problem = _ArmProblem(model, side, names, shoulder, torso_rotation, points)
+            offset = ARM_OFFSETS[side]
+            arm = problem.chain(p[offset : offset + 4].reshape(4, 1))[0] - problem.targets
+            errors.update(zip(names, np.linalg.norm(arm, axis=1).tolist(), strict=True))
+    return errors
+
+
+def _check_fit_inputs(model, keypoints: dict, initial):
+    points = _check_keypoints(model, keypoints)
+    missing = [name for name in MINIMUM_KEYPOINTS if name not in points]
+    if missing:
+        raise FitError(f"missing keypoints {missing}: cannot fit the torso")
+    if initial is not None:
+        initial = np.asarray(initial, dtype=float)
+        if initial.shape != (CONFIGURATION_SIZE,) or not np.all(np.isfinite(initial)):
+            raise FitError(f"initial must be a finite ({CONFIGURATION_SIZE},) configuration")
+    return points, initial
+
+
+def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> FitResult:
+    """The fit of :func:`fit_configuration`, with each keypoint's error.
+
+    ``outlier_error`` (m): if the worst keypoint's error exceeds it, that
+    keypoint (not a shoulder or the pelvis) is left out and the rest fitted
+    again, warm from the first fit; the second fit is kept if it explains the
+    rest better. The errors are always those of every keypoint given, so an
+    occupancy grown by :attr:`FitResult.max_error` still covers the jump.
+    """
+    points, initial = _check_fit_inputs(model, keypoints, initial)
+    p, residual = _fit(model, points, initial)
+    errors = _keypoint_errors(model, points, p)
+    if outlier_error is None or len(points) <= len(MINIMUM_KEYPOINTS) + 2:
+        return FitResult(p, residual, errors)
+    worst = max(errors, key=errors.get)
+    if errors[worst] <= outlier_error or worst in MINIMUM_KEYPOINTS + ("pelvis",):
+        return FitResult(p, residual, errors)
+    rest = {name: point for name, point in points.items() if name != worst}
+    if "pelvis" not in rest and not {"hip_left", "hip_right"} <= rest.keys():
+        return FitResult(p, residual, errors)
+    refit, refit_residual = _fit(model, rest, p)
+    before = np.sqrt(np.mean([errors[name] ** 2 for name in rest]))
+    if refit_residual >= before:
+        return FitResult(p, residual, errors)
+    return FitResult(refit, refit_residual, _keypoint_errors(model, points, refit), (worst,))
+
+
+def fit_configuration(model, keypoints: dict, initial=None) -> tuple[np.ndarray, float]:
+    """The admissible configuration ``p`` (12,) best fitting ``keypoints``, and the residual.
+
+    ``keypoints``: Azure Kinect joint names (lower case) -> (3,) world
+    positions (m, z up); names the model does not define (nose, eyes, thumbs)
+    and the legs' (knees, ankles, feet) are ignored, and missing ones are not
+    fitted. At least ``shoulder_left``, ``shoulder_right`` and ``pelvis`` (or
+    both hips) are needed, else :class:`FitError`. An arm without keypoints
+    keeps its angles from ``initial`` (the previous fit, which also
+    warm-starts the search) or hangs straight. The residual is the RMS
+    distance (m) between the given upper-body keypoints and the model's at ``p``.
+    """
+    points, initial = _check_fit_inputs(model, keypoints, initial)
+    return _fit(model, points, initial)

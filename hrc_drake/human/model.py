@@ -43,9 +43,10 @@ hips down to the feet, widened at the floor to cover a stride
 (``stride_half_length``) and the stance.
 """
 
-from dataclasses import dataclass, fields
+from dataclasses import astuple, dataclass, fields
 
 import numpy as np
+from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 from hrc_drake.human.geometry import rotate_about_axis
 from hrc_drake.human.limits import (
@@ -147,6 +148,22 @@ class Joint:
     offset: tuple
 
 
+def _grown(vertices: np.ndarray, margin: float) -> np.ndarray:
+    """Vertices of the convex limb moved out by ``margin`` along every face normal.
+
+    The result contains the Minkowski sum of the limb with a ball of radius
+    ``margin`` (a box becomes the box grown by ``margin`` each way). The limbs
+    are simple polyhedra (three faces at each vertex), so the count stays the same.
+    """
+    if margin == 0.0:
+        return vertices
+    hull = ConvexHull(vertices)
+    planes = np.unique(np.round(hull.equations, 12), axis=0)
+    planes[:, 3] -= margin
+    grown = HalfspaceIntersection(planes, vertices.mean(axis=0)).intersections
+    return np.unique(np.round(grown, 12), axis=0)
+
+
 def _box(x_range, y_range, z_range) -> np.ndarray:
     grid = np.array(np.meshgrid(x_range, y_range, z_range, indexing="ij"))
     return grid.reshape(3, -1).T.copy()
@@ -160,11 +177,20 @@ class HumanModel:
     kinematics and the occupancy sweep walk these chains, so they agree.
     """
 
-    def __init__(self, dimensions: BodyDimensions | None = None, limits: HumanLimits | None = None):
+    def __init__(
+        self,
+        dimensions: BodyDimensions | None = None,
+        limits: HumanLimits | None = None,
+        margin: float = 0.0,
+        keypoint_positions: dict | None = None,
+    ):
         self.dimensions = dimensions if dimensions is not None else BodyDimensions()
         self.limits = limits if limits is not None else HumanLimits()
         self.dimensions.validate()
         self.limits.validate()
+        if not (isinstance(margin, int | float) and np.isfinite(margin) and margin >= 0.0):
+            raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
+        self.margin = float(margin)
         d = self.dimensions
         torso = Joint(axis=1, dof=RHO, sign=1.0, angle_offset=0.0, offset=(0.0, 0.0, d.hip_height))
         self.chains = {"base": (), "torso": (torso,)}
@@ -197,8 +223,14 @@ class HumanModel:
             "upper_arm_left": "upper_arm_left",
             "forearm_left": "forearm_left",
         }
-        self.local_limbs = self._make_limbs()
-        self.local_keypoints = self._make_keypoints()
+        self.local_limbs = {
+            limb: _grown(vertices, self.margin) for limb, vertices in self._make_limbs().items()
+        }
+        self.local_keypoints = self._make_keypoints(keypoint_positions or {})
+
+    def body_key(self) -> tuple:
+        """What the limbs depend on: equal keys give equal occupancies (for caching models)."""
+        return astuple(self.dimensions) + (self.margin,)
 
     def _make_limbs(self) -> dict:
         d = self.dimensions
@@ -239,8 +271,13 @@ class HumanModel:
             "forearm_left": forearm.copy(),
         }
 
-    def _make_keypoints(self) -> dict:
-        """Keypoint name -> (frame, position in that frame)."""
+    def _make_keypoints(self, overrides: dict) -> dict:
+        """Keypoint name -> (frame, position in that frame); ``overrides`` name -> position.
+
+        An override moves a keypoint within its own frame (where a tracker puts
+        it, from :mod:`hrc_drake.human.calibration`); the frame stays the one
+        below, so the fit's closed-form chains still apply.
+        """
         d = self.dimensions
         shoulder_z = d.shoulder_height - d.hip_height
         torso_top = d.neck_height - d.hip_height
@@ -273,6 +310,13 @@ class HumanModel:
                     f"foot_{side}": ("base", (0.12, -mirror * hip_y, 0.03)),
                 }
             )
+        for name, position in overrides.items():
+            if name not in keypoints or keypoints[name][0] not in ("base", "torso"):
+                raise ValueError(f"keypoint {name!r} cannot be placed (only base and torso ones)")
+            position = np.asarray(position, dtype=float)
+            if position.shape != (3,) or not np.all(np.isfinite(position)):
+                raise ValueError(f"keypoint {name!r} position must be 3 finite numbers")
+            keypoints[name] = (keypoints[name][0], position)
         return {name: (keypoints[name][0], np.array(keypoints[name][1])) for name in KEYPOINTS}
 
     def to_base(self, frame: str, points, p) -> np.ndarray:

@@ -18,6 +18,12 @@ class HumanPoses:
     last seen. ``valid = False`` means the source itself is in doubt (no
     frame within its timeout, a fault): the speed scaling then stops the
     robot. No humans with ``valid = True`` means an empty cell.
+
+    Per human, optionally: ``bodies[i]`` the calibrated
+    :class:`~hrc_drake.human.model.BodyDimensions` (None: the predictor's own
+    model, the 95th percentile fallback) and ``margins[i]`` (m) how far every
+    limb is grown (the fit's keypoint error and the calibration's
+    uncertainty). Both default so that existing callers keep the old meaning.
     """
 
     configurations: np.ndarray = field(
@@ -26,6 +32,8 @@ class HumanPoses:
     times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     ids: tuple = ()
     valid: bool = True
+    bodies: tuple = ()
+    margins: np.ndarray | None = None
 
     def __post_init__(self):
         configurations = np.asarray(self.configurations, dtype=float)
@@ -42,6 +50,15 @@ class HumanPoses:
         ids = tuple(self.ids) if self.ids else tuple(range(configurations.shape[0]))
         if len(ids) != configurations.shape[0]:
             raise ValueError("HumanPoses.ids must name every configuration")
+        count = configurations.shape[0]
+        bodies = tuple(self.bodies) if self.bodies else (None,) * count
+        if len(bodies) != count:
+            raise ValueError("HumanPoses.bodies must give a body (or None) for every configuration")
+        margins = np.zeros(count) if self.margins is None else np.asarray(self.margins, float)
+        if margins.shape != (count,) or not np.all(np.isfinite(margins)) or np.any(margins < 0):
+            raise ValueError(f"HumanPoses.margins must be ({count},) finite values >= 0")
+        object.__setattr__(self, "bodies", bodies)
+        object.__setattr__(self, "margins", margins)
         object.__setattr__(self, "configurations", configurations)
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "ids", ids)

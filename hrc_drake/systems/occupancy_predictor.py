@@ -4,8 +4,14 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hrc_drake.human.bodies import ModelCache
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.occupancy import BASE_MODELS, SweepSettings, predict_occupancies
+from hrc_drake.human.occupancy import (
+    BASE_MODELS,
+    SweepSettings,
+    predict_occupancies,
+    predict_occupancy,
+)
 from hrc_drake.human.polytope import Occupancy
 from hrc_drake.human.poses import HumanPoses
 
@@ -19,7 +25,10 @@ class OccupancyPredictor(LeafSystem):
     plus the period during which this prediction is used. The prediction is
     computed in a periodic unrestricted update (and at initialization) and
     held in state; ``occupancy`` reads it, ``horizon`` is the longest horizon
-    used (0 with no humans). Fail safe: invalid poses, a measurement more than
+    used (0 with no humans). Each human is predicted with its own body
+    (``HumanPoses.bodies``, ``model``'s when None) grown by its margin
+    (``HumanPoses.margins``, rounded up to 1 cm), the models built once and
+    cached. Fail safe: invalid poses, a measurement more than
     ``future_tolerance`` ahead of the clock, or any error give
     ``Occupancy.invalid()``, which stops the robot.
 
@@ -63,6 +72,7 @@ class OccupancyPredictor(LeafSystem):
         resting[[7, 11]] = np.pi  # arms hanging
         predict_occupancies(model, resting[None], self._stopping_time + self._period,
                             base_model, settings=self._settings)
+        self._models = ModelCache(model)
         self._future_tolerance = float(future_tolerance)
         self._poses = self.DeclareAbstractInputPort(
             "human_poses", AbstractValue.Make(HumanPoses())
@@ -88,14 +98,14 @@ class OccupancyPredictor(LeafSystem):
                 return Occupancy.invalid()
             ages = np.maximum(now - times, 0.0)
             horizons = self._stopping_time + ages + self._period
-            polytopes = predict_occupancies(
-                self._model,
-                poses.configurations,
-                horizons,
-                self._base_model,
-                poses.ids,
-                self._settings,
-            )
+            polytopes = []
+            for p, horizon, human, body, margin in zip(
+                poses.configurations, horizons, poses.ids, poses.bodies, poses.margins, strict=True
+            ):
+                model = self._models.model(body, margin)
+                polytopes.extend(
+                    predict_occupancy(model, p, horizon, self._base_model, human, self._settings)
+                )
             longest = float(horizons.max()) if horizons.size else 0.0
             return Occupancy(polytopes=tuple(polytopes), horizon=longest, valid=True)
         except Exception:  # noqa: BLE001 - any failure must stop the robot, not the diagram
