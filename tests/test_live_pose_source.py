@@ -212,11 +212,26 @@ def test_a_new_body_that_cannot_be_placed_stops_the_robot():
     assert poses.valid and poses.ids == (1,)
 
 
-def test_a_poor_fit_is_rejected():
+def test_a_jumping_joint_is_left_out_and_grows_the_margin():
     rig = Rig(LivePoseConfig(max_residual=0.02))
     p = _worker()
     keypoints = MODEL.keypoints(p)
     keypoints["hand_left"] = keypoints["hand_left"] + [0.0, 0.0, 0.5]
+    rig.sender_time += PERIOD
+    rig.receiver.send(encode_frame(rig.sender_time, 1, keypoints))
+    rig.advance(PERIOD)
+    poses = rig.poses()
+    assert poses.valid and rig.rejected() == 0
+    assert poses.margins[0] >= 0.5  # the occupancy still covers the jumped hand
+    assert rig.system.GetOutputPort("fit_residual").Eval(rig.context)[0] < 0.02
+
+
+def test_a_poor_fit_is_rejected():
+    rig = Rig(LivePoseConfig(max_residual=0.02))
+    keypoints = MODEL.keypoints(_worker())
+    rng = np.random.default_rng(3)
+    for name in keypoints:  # not one person: every joint off by 0.1 m
+        keypoints[name] = keypoints[name] + rng.normal(0.0, 0.1, 3)
     rig.sender_time += PERIOD
     rig.receiver.send(encode_frame(rig.sender_time, 1, keypoints))
     rig.advance(PERIOD)

@@ -15,7 +15,9 @@ needed), :class:`BodyCalibration` measures, per frame:
   the heading frame on the floor (their model frames).
 
 The estimate of each quantity is its median over the frames, its uncertainty
-three robust standard deviations (1.4826 x the median absolute deviation). An
+three standard errors of that median (from the robust standard deviation,
+1.4826 x the median absolute deviation): the frame-to-frame noise itself shows
+in each frame's fit error, which grows that frame's occupancy. An
 arm length is the longer side's (one length serves both arms). Dimensions no
 skeleton measures (limb radii, torso breadth and depth, hip breadth, head size,
 stride) stay the 95th-percentile values; the head box keeps the 95th
@@ -59,6 +61,8 @@ The pelvis height moves (a walking person bobs, a crouching one sinks): where th
 pelvis is off the model's, the fit's keypoint error (the margin) covers it."""
 ROBUST_SIGMA = 1.4826
 """Standard deviation per median absolute deviation of a normal distribution."""
+MEDIAN_EFFICIENCY = 1.2533
+"""The median's standard error is this (sqrt(pi / 2)) times the mean's, sigma / sqrt(n)."""
 UNCERTAINTY_SIGMAS = 3.0
 """The uncertainty of an estimate is this many robust standard deviations."""
 
@@ -134,11 +138,12 @@ def frame_measurements(keypoints: dict) -> dict | None:
 
 
 def _robust(samples: list) -> tuple[np.ndarray, np.ndarray]:
-    """Median and uncertainty (UNCERTAINTY_SIGMAS robust sigmas) of samples (n,) or (n, 3)."""
+    """Median of samples (n,) or (n, 3) and its uncertainty: UNCERTAINTY_SIGMAS standard
+    errors of the median (MEDIAN_EFFICIENCY robust sigmas over sqrt(n))."""
     values = np.asarray(samples, dtype=float)
     median = np.median(values, axis=0)
-    spread = ROBUST_SIGMA * np.median(np.abs(values - median), axis=0)
-    return median, UNCERTAINTY_SIGMAS * spread
+    sigma = ROBUST_SIGMA * np.median(np.abs(values - median), axis=0)
+    return median, UNCERTAINTY_SIGMAS * MEDIAN_EFFICIENCY * sigma / np.sqrt(len(values))
 
 
 @dataclass(frozen=True)
@@ -151,7 +156,7 @@ class BodyCalibration:
     """
 
     min_frames: int = 30
-    max_uncertainty: float = 0.03
+    max_uncertainty: float = 0.05
     max_frames: int = 300
     samples: tuple = ()
 

@@ -4,13 +4,15 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hrc_drake.human.fit import FitError, fit_configuration
+from hrc_drake.human.calibration import BodyCalibration, CalibratedBody
+from hrc_drake.human.fit import FitError, fit_keypoints
+from hrc_drake.human.model import HumanModel
 from hrc_drake.human.poses import HumanPoses
 from hrc_drake.tracking.frames import HEARTBEAT_BODY
 from hrc_drake.tracking.udp import ReceiverConfig, SkeletonReceiver
@@ -30,7 +32,22 @@ class LivePoseConfig:
     - ``latency`` (s): the tracker's delay from capture to our receive; the
       measurement time is the receive time minus this.
     - ``min_confidence``: joints below this confidence are not fitted.
-    - ``max_residual`` (m): a fit with a larger RMS keypoint error is rejected.
+    - ``max_residual`` (m): a fit with a larger RMS keypoint error is
+      implausible and rejected. Accepted fits grow the occupancy by their
+      largest keypoint error instead (``HumanPoses.margins``). The default
+      is measured (README, "Live skeleton input"): on the real recordings
+      (``models/recordings/real``) the RMS of the 95th-percentile fallback
+      body, before calibration, reached 0.23 m (a short-torsoed rig), of a
+      calibrated body 0.043 m; 0.30 m accepts every real frame with room,
+      and a skeleton that is not one person lies above it.
+    - ``outlier_error`` (m): a keypoint this far off the first fit is left out
+      of a second one (a jumping joint); its error still grows the margin.
+    - ``calibration_frames``, ``calibration_uncertainty`` (m): a body is
+      calibrated (:class:`~hrc_drake.human.calibration.BodyCalibration`)
+      after this many frames, once its rigid lengths agree to within the
+      uncertainty, and re-estimated every ``calibration_frames`` frames after
+      (from the last ``calibration_history``); until then it is fitted with
+      the model's own body (the 95th percentile fallback). Both are logged.
     - ``require_arms``: a frame must show each arm's elbow and its wrist, hand
       or hand tip to be used. An arm the fit cannot see would otherwise keep
       its old (or a hanging) pose under a fresh time stamp, and its occupancy
@@ -41,11 +58,15 @@ class LivePoseConfig:
     forget_after: float = 10.0
     latency: float = 0.05
     min_confidence: float = 0.3
-    max_residual: float = 0.10
+    max_residual: float = 0.30
     require_arms: bool = True
+    outlier_error: float = 0.15
+    calibration_frames: int = 30
+    calibration_uncertainty: float = 0.05
+    calibration_history: int = 300
 
     def validate(self, prefix: str = "live_poses") -> None:
-        for name in ("timeout", "forget_after", "max_residual"):
+        for name in ("timeout", "forget_after", "max_residual", "outlier_error"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{prefix}.{name} must be a finite number > 0, got {value!r}")
@@ -57,6 +78,15 @@ class LivePoseConfig:
             )
         if self.forget_after < self.timeout:
             raise ValueError(f"{prefix}.forget_after must be >= timeout")
+        self.calibration().validate(prefix)
+
+    def calibration(self) -> BodyCalibration:
+        """An empty calibration with these settings."""
+        return BodyCalibration(
+            min_frames=self.calibration_frames,
+            max_uncertainty=self.calibration_uncertainty,
+            max_frames=self.calibration_history,
+        )
 
 
 @dataclass
@@ -76,6 +106,10 @@ class _Body:
     configuration: np.ndarray
     time: float  # measurement time, diagram clock
     residual: float
+    margin: float = 0.0  # m: the fit's largest keypoint error plus the calibration's uncertainty
+    calibration: BodyCalibration | None = None
+    body: CalibratedBody | None = None  # None: the fallback body
+    model: HumanModel | None = None  # the model fitted (the calibrated body's)
 
 
 @dataclass(frozen=True)
@@ -121,7 +155,11 @@ class LiveHumanPoseSource(LeafSystem):
     body seen within ``timeout`` has never been fitted (its frames fail the
     fit: a person is there but cannot be placed), and after any exception. A
     frame whose fit fails or exceeds ``max_residual`` is counted and not
-    used; a known body then stays where it was last fitted, ageing.
+    used; a known body then stays where it was last fitted, ageing. Each body
+    is calibrated from its own frames (``LivePoseConfig.calibration_frames``)
+    and fitted with its calibrated model; ``human_poses`` carries its body
+    dimensions and its margin (the fit's largest keypoint error plus the
+    calibration's uncertainty), by which the predictor grows its limbs.
 
     Outputs: ``rejected_frames`` is the receiver's rejected count plus the
     fits rejected here; ``fit_residual`` the worst residual (m) of the
@@ -182,24 +220,32 @@ class LiveHumanPoseSource(LeafSystem):
             previous = bodies.get(body)
             try:
                 keypoints = frame.keypoints(config.min_confidence)
+                calibration, calibrated, model = self._calibrate(body, previous, keypoints)
                 if config.require_arms:
                     _check_arms_seen(keypoints)
-                configuration, residual = fit_configuration(
-                    self._model,
+                fit = fit_keypoints(
+                    model,
                     keypoints,
                     None if previous is None else previous.configuration,
+                    config.outlier_error,
                 )
-                if residual > config.max_residual:
-                    raise FitError(f"residual {residual:.3f} m > {config.max_residual} m")
+                if fit.residual > config.max_residual:
+                    raise FitError(f"residual {fit.residual:.3f} m > {config.max_residual} m")
             except FitError as error:
                 rejected += 1
                 if rejected <= 10 or rejected % 100 == 0:
                     LOG.warning("body %d: frame not used (%d so far): %s", body, rejected, error)
                 if previous is None:
                     unplaced[body] = received
+                else:
+                    bodies[body] = replace(previous, calibration=calibration, body=calibrated,
+                                           model=model)
                 continue
+            configuration = fit.configuration
             configuration.setflags(write=False)
-            bodies[body] = _Body(configuration, received - config.latency, residual)
+            uncertainty = 0.0 if calibrated is None else calibrated.uncertainty
+            bodies[body] = _Body(configuration, received - config.latency, fit.residual,
+                                 fit.max_error + uncertainty, calibration, calibrated, model)
             unplaced.pop(body, None)
         bodies = {
             body: state
@@ -208,6 +254,33 @@ class LiveHumanPoseSource(LeafSystem):
         }
         unplaced = {body: t for body, t in unplaced.items() if now - t <= config.timeout}
         return _Tracks(bodies, unplaced, alive, rejected, False)
+
+    def _calibrate(self, body: int, previous: _Body | None, keypoints: dict):
+        """The body's calibration with this frame, its calibrated body (or None) and the
+        model to fit it with; the first sight and each new calibration are logged."""
+        config = self._config
+        if previous is None or previous.calibration is None:
+            LOG.info("body %d: fitted with the fallback body until calibrated", body)
+            calibration, calibrated, model = config.calibration(), None, self._model
+        else:
+            calibration, calibrated, model = (
+                previous.calibration, previous.body, previous.model or self._model
+            )
+        calibration = calibration.add(keypoints)
+        count = len(calibration.samples)
+        due = calibrated is None or count % config.calibration_frames == 0
+        estimate = calibration.estimate() if due and count >= config.calibration_frames else None
+        if estimate is not None and (calibrated is None or estimate.dimensions != calibrated.dimensions):
+            d = estimate.dimensions
+            LOG.info(
+                "body %d: calibrated from %d frames: shoulders %.3f m high, %.3f m apart, "
+                "upper arm %.3f m, forearm %.3f m, uncertainty %.3f m",
+                body, estimate.frames, d.shoulder_height, d.shoulder_width,
+                d.upper_arm_length, d.forearm_length, estimate.uncertainty,
+            )
+            calibrated = estimate
+            model = HumanModel(d, self._model.limits, keypoint_positions=estimate.keypoint_positions)
+        return calibration, calibrated, model
 
     def poses(self, tracks: _Tracks, now: float) -> HumanPoses:
         """The poses to output from ``tracks`` at diagram time ``now`` (fail safe)."""
@@ -221,6 +294,11 @@ class LiveHumanPoseSource(LeafSystem):
             times=np.array([tracks.bodies[i].time for i in ids]),
             ids=ids,
             valid=True,
+            bodies=tuple(
+                None if tracks.bodies[i].body is None else tracks.bodies[i].body.dimensions
+                for i in ids
+            ),
+            margins=np.array([tracks.bodies[i].margin for i in ids]),
         )
 
     def _update(self, context, state):

@@ -1,0 +1,132 @@
+"""The live input on real people: CMU motion capture shipped in models/recordings/real."""
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from hrc_drake.human import BodyCalibration, HumanModel, fit_keypoints, predict_occupancy
+from hrc_drake.human.bodies import ModelCache
+from hrc_drake.human.fit import IGNORED_KEYPOINTS
+from hrc_drake.systems.live_pose_source import LiveHumanPoseSource, LivePoseConfig, _Tracks
+from hrc_drake.tracking.frames import SkeletonFrame
+from hrc_drake.tracking.real_recordings import REAL_RECORDINGS, real_recording
+
+CLIPS = sorted(REAL_RECORDINGS)
+HORIZON = 0.6
+"""Stopping time 0.5 s plus latency and period, as the predictor uses it."""
+
+
+def _calibrated(recording, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    calibration = BodyCalibration(min_frames=10)
+    for keypoints in recording.frames:
+        calibration = calibration.add(
+            {name: point + rng.normal(0.0, noise, 3) for name, point in keypoints.items()}
+        )
+    body = calibration.estimate()
+    assert body is not None, "calibration did not converge"
+    return body
+
+
+@pytest.mark.parametrize("name", CLIPS)
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_calibration_over_approximates_the_clips_own_bones(name, noise):
+    recording = real_recording(name)
+    body = _calibrated(recording, noise)
+    bones = {
+        "upper_arm": [recording.bone_length(j) for j in ("LeftForeArm", "RightForeArm")],
+        "forearm": [recording.bone_length(j) for j in ("LeftHand", "RightHand")],
+    }
+    offsets = {joint.name: joint.offset for joint in recording.motion.joints}
+    bones["shoulder_width"] = [
+        float(np.linalg.norm(offsets["LeftArm"] - offsets["RightArm"])) * 0.0254 / 0.45
+    ]
+    for part, lengths in bones.items():
+        estimate, uncertainty = body.lengths[part]
+        assert estimate + uncertainty >= max(lengths) - 1e-3, (part, estimate, lengths)
+        assert abs(estimate - max(lengths)) < 0.01 + 3 * noise, (part, estimate, lengths)
+    d = body.dimensions
+    assert d.upper_arm_length + body.uncertainty >= max(bones["upper_arm"]) - 1e-3
+    assert d.forearm_length + body.uncertainty >= max(bones["forearm"]) - 1e-3
+
+
+@pytest.mark.parametrize("name", CLIPS)
+def test_the_calibrated_fit_explains_real_keypoints(name):
+    recording = real_recording(name)
+    body = _calibrated(recording)
+    model = HumanModel(body.dimensions, keypoint_positions=body.keypoint_positions)
+    previous, residuals = None, []
+    for keypoints in recording.frames:
+        fit = fit_keypoints(model, keypoints, previous, outlier_error=0.15)
+        assert model.is_admissible(fit.configuration)
+        previous = fit.configuration
+        residuals.append(fit.residual)
+    assert np.median(residuals) <= 0.04
+    assert max(residuals) < 0.1
+
+
+def _run_live(recording, config, perturb=None):
+    """The live source on the clip's frames (tracks, poses per frame)."""
+    source = LiveHumanPoseSource(None, HumanModel(), 1.0 / 30.0, config, clock=lambda: 0.0)
+    tracks, out = _Tracks(), []
+    for k, keypoints in enumerate(recording.frames):
+        keypoints = dict(keypoints) if perturb is None else perturb(k, dict(keypoints))
+        names = tuple(keypoints)
+        positions = np.array([keypoints[name] for name in names])
+        frame = SkeletonFrame(k * recording.frame_time, 1, names, positions,
+                              np.ones(len(names)), received=0.0)
+        now = k * recording.frame_time
+        tracks = source.step(tracks, [frame], now)
+        out.append(source.poses(tracks, now))
+    return tracks, out
+
+
+def _worst_slack(recording, poses_per_frame, cache):
+    """Smallest distance (m) inside the predicted occupancy of any recorded upper-body
+    keypoint over the next HORIZON (negative: outside)."""
+    steps = int(round(HORIZON / recording.frame_time))
+    worst = np.inf
+    for k in range(len(recording.frames) - steps):
+        poses = poses_per_frame[k]
+        model = cache.model(poses.bodies[0], poses.margins[0])
+        planes = [ConvexHull(polytope.vertices).equations
+                  for polytope in predict_occupancy(model, poses.configurations[0], HORIZON)]
+        points = np.array([point for frame in recording.frames[k : k + steps + 1]
+                           for name, point in frame.items() if name not in IGNORED_KEYPOINTS])
+        inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1) for eq in planes],
+                        axis=0)
+        worst = min(worst, float(inside.min()))
+    return worst
+
+
+@pytest.mark.parametrize("name", CLIPS)
+def test_live_input_accepts_real_frames_and_its_prediction_contains_them(name):
+    recording = real_recording(name)
+    tracks, poses = _run_live(recording, LivePoseConfig(calibration_frames=10))
+    assert tracks.fit_rejected <= 0.01 * len(recording.frames)
+    assert all(p.valid for p in poses)
+    assert poses[0].bodies[0] is None and poses[-1].bodies[0] is not None  # fallback, then own
+    assert _worst_slack(recording, poses, ModelCache(HumanModel())) > 0.0
+
+
+def test_a_jumping_joint_is_covered_and_a_missing_one_is_not_needed():
+    recording = real_recording("turn")
+    jump = np.array([0.0, 0.4, 0.3])
+
+    def perturb(k, keypoints):
+        if k == 20:
+            keypoints["wrist_left"] = keypoints["wrist_left"] + jump
+        if k % 3 == 0:
+            keypoints.pop("spine_chest")
+            keypoints.pop("head")
+        return keypoints
+
+    tracks, poses = _run_live(recording, LivePoseConfig(calibration_frames=10), perturb)
+    assert tracks.fit_rejected == 0
+    assert poses[20].margins[0] > 0.2  # grown by the jump left in the fit
+    model = ModelCache(HumanModel()).model(poses[20].bodies[0], poses[20].margins[0])
+    jumped = recording.frames[20]["wrist_left"] + jump
+    planes = [ConvexHull(polytope.vertices).equations
+              for polytope in predict_occupancy(model, poses[20].configurations[0], 0.0)]
+    assert any(np.all(eq[:, :3] @ jumped + eq[:, 3] <= 1e-9) for eq in planes)
+    assert _worst_slack(recording, poses, ModelCache(HumanModel())) > 0.0
