@@ -1,4 +1,4 @@
-"""One human model per distinct body and margin, built once and reused (the predictor runs at 30 Hz)."""
+"""One human model per distinct body and margin, built once and reused (30 Hz predictions)."""
 
 import math
 from collections import OrderedDict
@@ -11,8 +11,8 @@ MARGIN_STEP = 0.01
 
 
 def quantized_margin(margin: float) -> float:
-    """``margin`` rounded up to a multiple of :data:`MARGIN_STEP` (never down: the result covers it)."""
-    steps = math.ceil(round(float(margin) / MARGIN_STEP, 9))
+    """``margin`` rounded up to a multiple of :data:`MARGIN_STEP` (never down: it covers it)."""
+    steps = math.ceil(float(margin) / MARGIN_STEP)
     return max(steps, 0) * MARGIN_STEP
 
 

@@ -162,7 +162,7 @@ class BodyCalibration:
 
     def validate(self, prefix: str = "calibration") -> None:
         if not (isinstance(self.min_frames, int) and self.min_frames >= 3):
-            raise ValueError(f"{prefix}.min_frames must be an integer >= 3, got {self.min_frames!r}")
+            raise ValueError(f"{prefix}.min_frames must be an integer >= 3, got {self.min_frames}")
         if not (isinstance(self.max_frames, int) and self.max_frames >= self.min_frames):
             raise ValueError(f"{prefix}.max_frames must be an integer >= min_frames")
         if not (np.isfinite(self.max_uncertainty) and self.max_uncertainty > 0.0):
@@ -220,7 +220,8 @@ def _dimensions(lengths: dict, placements: dict) -> BodyDimensions:
     shoulder_height = hip_height + lengths["shoulder_offset"][0]
     stature = shoulder_height + HEAD_TOP_ABOVE_SHOULDERS
     if "head" in placements:
-        stature = max(stature, hip_height + float(placements["head"][2]) + HEAD_TOP_ABOVE_HEAD_KEYPOINT)
+        head_top = hip_height + float(placements["head"][2]) + HEAD_TOP_ABOVE_HEAD_KEYPOINT
+        stature = max(stature, head_top)
     changes = {
         "hip_height": hip_height,
         "shoulder_height": shoulder_height,

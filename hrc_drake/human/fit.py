@@ -80,6 +80,10 @@ ARM_EXACT_RMS = 1e-7
 ARM_REFIT_RMS = 0.03
 """An arm fit worse than this (m) from the previous fit is tried from the closed-form
 seeds, and worse than this from those, from the grid too."""
+ARM_TRACKED_REFIT_RMS = 0.08
+"""When tracking, an arm is searched again only if the previous fit leaves it worse than
+this (m): a real arm is 2-4 cm off the model's (measured on the real recordings), a
+wrong basin tens of centimetres."""
 LSQ_EVALUATIONS = 40
 """Most batched residual evaluations of one least-squares refinement."""
 FIT_EVALUATIONS = 160
@@ -586,7 +590,8 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
     p = p.copy()
     cost = 0.0
     for problem, (u, arm_cost) in zip(problems, fits, strict=True):
-        if arm_cost > len(problem.names) * ARM_REFIT_RMS**2:
+        refit = ARM_REFIT_RMS if initial is None else ARM_TRACKED_REFIT_RMS
+        if arm_cost > len(problem.names) * refit**2:
             u, arm_cost = _search_arm(problem, u, arm_cost, budget, grid=initial is None)
         offset = ARM_OFFSETS[problem.side]
         p[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]

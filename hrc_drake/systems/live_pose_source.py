@@ -270,7 +270,10 @@ class LiveHumanPoseSource(LeafSystem):
         count = len(calibration.samples)
         due = calibrated is None or count % config.calibration_frames == 0
         estimate = calibration.estimate() if due and count >= config.calibration_frames else None
-        if estimate is not None and (calibrated is None or estimate.dimensions != calibrated.dimensions):
+        changed = calibrated is None or (
+            estimate is not None and estimate.dimensions != calibrated.dimensions
+        )
+        if estimate is not None and changed:
             d = estimate.dimensions
             LOG.info(
                 "body %d: calibrated from %d frames: shoulders %.3f m high, %.3f m apart, "
@@ -279,7 +282,9 @@ class LiveHumanPoseSource(LeafSystem):
                 d.upper_arm_length, d.forearm_length, estimate.uncertainty,
             )
             calibrated = estimate
-            model = HumanModel(d, self._model.limits, keypoint_positions=estimate.keypoint_positions)
+            model = HumanModel(
+                d, self._model.limits, keypoint_positions=estimate.keypoint_positions
+            )
         return calibration, calibrated, model
 
     def poses(self, tracks: _Tracks, now: float) -> HumanPoses:
