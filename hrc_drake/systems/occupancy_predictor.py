@@ -4,8 +4,14 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hrc_drake.human.bodies import ModelCache
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.occupancy import BASE_MODELS, SweepSettings, predict_occupancies
+from hrc_drake.human.occupancy import (
+    BASE_MODELS,
+    SweepSettings,
+    predict_occupancies,
+    predict_occupancy,
+)
 from hrc_drake.human.polytope import Occupancy, OccupancySlice
 from hrc_drake.human.poses import HumanPoses
 
@@ -19,7 +25,10 @@ class OccupancyPredictor(LeafSystem):
     plus the period during which this prediction is used. The prediction is
     computed in a periodic unrestricted update (and at initialization) and
     held in state; ``occupancy`` reads it, ``horizon`` is the longest horizon
-    used (0 with no humans). With ``slices = K`` the occupancy is also resolved in time
+    used (0 with no humans). Each human is predicted with its own body
+    (``HumanPoses.bodies``, ``model``'s when None) grown by its margin
+    (``HumanPoses.margins``, rounded up to 1 cm), the models built once and
+    cached. With ``slices = K`` the occupancy is also resolved in time
     (``Occupancy.slices``): slice k, k = 1..K, holds everything each human can reach by
     the absolute time ``t + (stopping_time + period) * k / K``, predicted from its
     measurement over ``that time - times[i]``; the last slice is the whole horizon.
@@ -71,6 +80,7 @@ class OccupancyPredictor(LeafSystem):
         resting[[7, 11]] = np.pi  # arms hanging
         predict_occupancies(model, resting[None], self._stopping_time + self._period,
                             base_model, settings=self._settings)
+        self._models = ModelCache(model)
         self._future_tolerance = float(future_tolerance)
         self._poses = self.DeclareAbstractInputPort(
             "human_poses", AbstractValue.Make(HumanPoses())
@@ -96,15 +106,16 @@ class OccupancyPredictor(LeafSystem):
                 return Occupancy.invalid()
             ages = np.maximum(now - times, 0.0)
             ahead = (self._stopping_time + self._period) * self._fractions  # (K,)
-            slices = tuple(
-                OccupancySlice(
-                    now + offset,
-                    tuple(predict_occupancies(self._model, poses.configurations,
-                                              ages + offset, self._base_model, poses.ids,
-                                              self._settings)),
-                )
-                for offset in ahead
-            )
+            layers = [[] for _ in ahead]
+            for p, age, human, body, margin in zip(
+                poses.configurations, ages, poses.ids, poses.bodies, poses.margins, strict=True
+            ):
+                model = self._models.model(body, margin)
+                for layer, offset in zip(layers, ahead, strict=True):
+                    layer.extend(predict_occupancy(model, p, age + offset, self._base_model,
+                                                   human, self._settings))
+            slices = tuple(OccupancySlice(now + offset, tuple(layer))
+                           for offset, layer in zip(ahead, layers, strict=True))
             longest = float(ages.max() + ahead[-1]) if ages.size else 0.0
             return Occupancy(polytopes=slices[-1].polytopes, horizon=longest, valid=True,
                              slices=slices)
