@@ -31,7 +31,14 @@ def test_simulation_diagram_has_every_system(scenario):
         assert name in names
     assert "irc5_output" not in names  # irc5.enabled is false in the case study
     assert handles.plant.num_positions() == 6
-    assert "speed_scaling" in diagram.GetGraphvizString()
+    # The certificate reads the controller's delay line and the path parameter.
+    connections = {
+        (sink.get_name(), sink.get_input_port(i).get_name()):
+            (source.get_name(), source.get_output_port(o).get_name())
+        for (sink, i), (source, o) in diagram.connection_map().items()}
+    assert connections[("speed_scaling", "controller_state")] == (
+        "controller_response", "controller_state")
+    assert connections[("speed_scaling", "tau")] == ("trajectory_source", "tau")
 
 
 class EmptyCell(LeafSystem):

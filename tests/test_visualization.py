@@ -3,7 +3,7 @@ import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 
 from hrc_drake.human import HumanModel
-from hrc_drake.human.polytope import Occupancy, Polytope
+from hrc_drake.human.polytope import Occupancy, OccupancySlice, Polytope
 from hrc_drake.human.poses import HumanPoses
 from hrc_drake.visualization import (
     HumanOccupancyVisualizer,
@@ -39,8 +39,14 @@ def test_hull_mesh_handles_flat_and_tiny_sets():
     assert hull_mesh(np.zeros((2, 3))) is None
 
 
-def test_limb_colours_are_stable_and_distinct_for_the_arms():
-    assert limb_rgb("forearm_left") == limb_rgb("forearm_left")
+def test_limb_colours_are_stable_across_processes_and_distinct_for_the_arms():
+    import subprocess
+    import sys
+
+    other = subprocess.run(
+        [sys.executable, "-c", "from hrc_drake.visualization import limb_rgb; "
+         "print(repr(limb_rgb('forearm_left')))"], capture_output=True, text=True, check=True)
+    assert eval(other.stdout) == limb_rgb("forearm_left")  # hash seeds differ per process
     model = HumanModel()
     colours = {limb_rgb(limb) for limb in model.limb_vertices(np.zeros(12))}
     assert len(colours) >= 4
@@ -74,8 +80,16 @@ def test_visualizer_system_draws_and_deletes(meshcat):
     visualizer.ForcedPublish(context)
     assert meshcat.HasPath("sys/humans/0/thorax")
     assert meshcat.HasPath("sys/occupancy/human_0_head_0")
+    slices = tuple(OccupancySlice(0.1 * k, (Polytope("head", cube(), human=0),))
+                   for k in (1, 2))
+    visualizer.get_input_port(1).FixValue(context, Occupancy(slices[-1].polytopes, 0.5,
+                                                             slices=slices))
+    visualizer.ForcedPublish(context)
+    assert meshcat.HasPath("sys/occupancy_slices/slice_0/human_0_head_0")
+    assert not meshcat.HasPath("sys/occupancy_slices/slice_1")  # the last is `occupancy`
     visualizer.get_input_port(0).FixValue(context, HumanPoses.invalid())
     visualizer.get_input_port(1).FixValue(context, Occupancy.invalid())
     visualizer.ForcedPublish(context)
     assert not meshcat.HasPath("sys/humans/0/thorax")
     assert not meshcat.HasPath("sys/occupancy/human_0_head_0")
+    assert not meshcat.HasPath("sys/occupancy_slices/slice_0/human_0_head_0")
