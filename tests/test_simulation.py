@@ -18,7 +18,7 @@ from hrc_drake.robot.path import make_path
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.safety import segment_polytope_distance
 from hrc_drake.scenario import load_scenario
-from hrc_drake.simulation import add_arguments, main
+from hrc_drake.simulation import add_arguments, main, robot_moving
 from hrc_drake.systems.run_logger import read_log_csv
 
 pytestmark = pytest.mark.slow
@@ -75,12 +75,16 @@ def test_full_speed_while_the_worker_is_far(run):
 
 def test_speed_falls_as_the_worker_approaches_and_stops_at_the_box(run):
     _, log, _ = run
-    delta = log["delta_commanded"]
-    slowed = np.flatnonzero((delta < 1.0) & (log["time"] > AT_DOOR[1]))[0]
-    stopped = np.flatnonzero((delta == 0.0) & (log["time"] > AT_DOOR[1]))[0]
-    assert log["time"][slowed] < log["time"][stopped] < REACHING[0]
-    # Between the first slow-down and the stop, delta takes intermediate values.
-    assert np.any((delta[slowed:stopped] > 0.05) & (delta[slowed:stopped] < 0.95))
+    applied = log["delta_applied"]
+    after_door = log["time"] > AT_DOOR[1]
+    slowed = np.flatnonzero((applied < 1.0) & after_door)[0]
+    at_rest = np.flatnonzero((applied == 0.0) & after_door)[0]
+    assert log["time"][slowed] < log["time"][at_rest] < REACHING[0]
+    # A slow-down, not a switch: between the first drop and the rest, the commands take
+    # intermediate values for a good part of a second.
+    commanded = log["delta_commanded"][slowed:at_rest]
+    intermediate = np.count_nonzero((commanded > 0.05) & (commanded < 0.95))
+    assert intermediate * (log["time"][1] - log["time"][0]) > 0.3
     # The worker is walking in (x decreasing) when the robot slows down.
     x = log["human_configurations"][:, 0, 0]
     assert x[slowed] < x[0] and WALKING_IN[0] < log["time"][slowed] < WALKING_IN[1]
@@ -94,15 +98,15 @@ def test_robot_stands_still_while_the_worker_swaps_the_box(run):
     assert np.ptp(log["tau"][swapping]) == 0.0
 
 
-def test_resumes_only_after_the_distance_exceeds_the_threshold(run):
-    _, log, scenario = run
+def test_restarts_from_rest_once_per_stop_and_ends_at_full_speed(run):
+    """The hysteresis: once at rest the robot restarts only with room to spare, so it does not
+    restart and stop again at the sensor rate."""
+    _, log, _ = run
+    moving = robot_moving(log)
+    restarts = np.flatnonzero(~moving[:-1] & moving[1:]) + 1
+    stops = np.flatnonzero(moving[:-1] & ~moving[1:]) + 1
+    assert 1 <= len(stops) <= 2 and len(restarts) <= len(stops) + 1
     delta = log["delta_commanded"]
-    threshold = scenario.safety.hysteresis_threshold
-    restarts = np.flatnonzero((delta[:-1] == 0.0) & (delta[1:] > 0.0)) + 1
-    assert len(restarts) >= 1
-    for k in restarts:
-        # The distance the scaling saw when it released the hold.
-        assert log["min_distance"][k] > threshold or log["min_distance"][k - 1] > threshold
     assert np.all(delta[log["time"] > DURATION - 1.0] == 1.0), "back to full speed at the end"
 
 
@@ -114,13 +118,14 @@ def test_executed_path_is_the_nominal_path(run):
     assert log["cycle"][-1] >= 1
 
 
-def test_no_segment_reaches_the_true_body(run):
-    """The logged run against HumanModel.limb_vertices of the logged configurations."""
+def test_no_moving_segment_reaches_the_true_body(run):
+    """The logged run against HumanModel.limb_vertices of the logged configurations, every
+    other row in which the robot moves (at rest it may be reached: stop_before_contact)."""
     _, log, scenario = run
     model = HumanModel(scenario.human.dimensions, scenario.human.limits)
     kinematics = SegmentKinematics(make_irb140_plant(), load_segments(), 0.0)
     closest = np.inf
-    for row in range(0, len(log["time"]), 5):
+    for row in np.flatnonzero(robot_moving(log))[::2]:
         r_a, r_b, _, _ = kinematics.evaluate(log["q"][row])
         for p in log["human_configurations"][row]:
             for vertices in model.limb_vertices(p).values():
@@ -129,7 +134,7 @@ def test_no_segment_reaches_the_true_body(run):
                 spread = np.linalg.norm(vertices - centre, axis=1).max()
                 half = 0.5 * np.linalg.norm(r_b - r_a, axis=1)
                 bound = np.linalg.norm(0.5 * (r_a + r_b) - centre, axis=1) - half - spread
-                for i in np.flatnonzero(bound < kinematics.radii + 0.2):
+                for i in np.flatnonzero(bound < kinematics.radii + 1.5):
                     distance = segment_polytope_distance(r_a[i], r_b[i], vertices)
                     closest = min(closest, distance - kinematics.radii[i])
                     assert distance > kinematics.radii[i], (log["time"][row], kinematics.names[i])

@@ -42,12 +42,13 @@ def test_logger_records_rows_names_and_snapshots(kinematics):
     logger = make_logger(kinematics)
     context = logger.CreateDefaultContext()
     occupancy = Occupancy((Polytope("forearm_left", np.eye(3), human=0),), 0.6)
-    for k, binding in enumerate([[1, 0], [3, 1], [-1, -1]]):
+    for k, binding in enumerate([[1, 0, 2], [3, 1, -1], [-1, -1, -1]]):
         fix_inputs(logger, context, 0.1 * k, binding, occupancy)
         logger.ForcedPublish(context)
     log = logger.log()
     assert list(log["binding_segment"]) == ["forearm", "tool", ""]
     assert list(log["binding_limb"]) == ["worker:forearm_left", "fence", ""]
+    np.testing.assert_array_equal(log["binding_slice"], [2, -1, -1])
     np.testing.assert_allclose(log["delta_commanded"], 0.5)
     np.testing.assert_allclose(log["cycle"], 2.0)
     # TCP speed = |J_tcp v| for the logged q.
@@ -62,18 +63,19 @@ def test_csv_round_trip(kinematics, tmp_path):
     logger = make_logger(kinematics)
     context = logger.CreateDefaultContext()
     for k in range(5):
-        fix_inputs(logger, context, 0.004 * k, [0, 0], Occupancy())
+        fix_inputs(logger, context, 0.004 * k, [0, 0, k % 3 - 1], Occupancy())
         logger.ForcedPublish(context)
     log = logger.log()
     path = write_log_csv(tmp_path / "log.csv", log)
     header = path.read_text().splitlines()[0].split(",")
-    assert header[:9] == [
+    assert header[:10] == [
         "time", "delta_commanded", "delta_applied", "min_distance", "tcp_speed", "tau",
-        "cycle", "binding_segment", "binding_limb",
+        "cycle", "binding_slice", "binding_segment", "binding_limb",
     ]  # fmt: skip
     assert "worker_a4_left" in header and "q6" in header
     back = read_log_csv(path)
-    for name in ("time", "delta_applied", "tcp_speed", "q", "human_configurations"):
+    for name in ("time", "delta_applied", "tcp_speed", "binding_slice", "q",
+                 "human_configurations"):
         np.testing.assert_allclose(back[name], log[name], rtol=1e-8)
     assert back["human_names"] == ("worker",)
 

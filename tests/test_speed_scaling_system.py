@@ -1,4 +1,5 @@
-"""The SpeedScaling LeafSystem: ports, discrete state, hysteresis, rise limit, fail safe."""
+"""The SpeedScaling LeafSystem with the paper's rows (keep_out): ports, discrete state,
+hysteresis, rise limit, fail safe. The default plane rows: tests/test_speed_scaling_plane.py."""
 
 import numpy as np
 import pytest
@@ -9,6 +10,11 @@ from hrc_drake.safety import SafetyConfig
 from hrc_drake.systems.speed_scaling import SpeedScaling
 
 PERIOD = 0.004
+
+
+def paper(**fields) -> SafetyConfig:
+    """The paper's rows (11)-(14) with its semantics."""
+    return SafetyConfig(rows="paper", semantics="keep_out", **fields)
 
 
 class FakeKinematics:
@@ -36,7 +42,7 @@ def box(x0, x1):
 
 
 def make(config=None, static=(), kinematics=None):
-    config = config or SafetyConfig(max_rise_rate=0.0, solver="closed_form")
+    config = config or paper(max_rise_rate=0.0, solver="closed_form")
     system = SpeedScaling(kinematics or FakeKinematics(), config, PERIOD, static)
     context = system.CreateDefaultContext()
     return system, context
@@ -64,18 +70,18 @@ def outputs(system, context):
 
 def test_ports_and_initial_state():
     system, context = make()
-    assert [system.get_input_port(i).get_name() for i in range(3)] == \
-        ["occupancy", "q", "v_nominal"]
+    assert [system.get_input_port(i).get_name() for i in range(5)] == \
+        ["occupancy", "q", "v_nominal", "tau", "controller_state"]
     assert [system.get_output_port(i).get_name() for i in range(3)] == \
         ["speed_scaling", "min_distance", "binding"]
-    assert outputs(system, context) == (0.0, 0.0, (-1.0, -1.0))  # starts stopped
+    assert outputs(system, context) == (0.0, 0.0, (-1.0, -1.0, -1.0))  # starts stopped
 
 
 def test_nobody_there_releases_to_one():
     system, context = make()
     fix(system, context)
     delta, distance, binding = step(system, context)
-    assert delta == 1.0 and distance == np.inf and binding == (-1.0, -1.0)
+    assert delta == 1.0 and distance == np.inf and binding == (-1.0, -1.0, -1.0)
 
 
 def test_near_box_limits_delta_and_names_the_binding_pair():
@@ -101,7 +107,7 @@ def test_hysteresis_holds_until_the_threshold_then_releases():
 
 
 def test_rise_rate_limits_the_resumption():
-    config = SafetyConfig(max_rise_rate=2.0, solver="clp")
+    config = paper(max_rise_rate=2.0, solver="clp")
     system, context = make(config)
     fix(system, context)
     values = [step(system, context)[0] for _ in range(3)]
@@ -115,10 +121,10 @@ def test_static_obstacles_are_appended():
     system, context = make(static=[table])
     fix(system, context, [box(5.0, 6.0)], v=(0, 0, -1.0, 0, 0, 0))  # moving down
     delta, distance, binding = step(system, context)
-    assert binding == (0.0, 1.0)  # polytope 1: the table, after the occupancy's one
+    assert binding == (0.0, 1.0, -1.0)  # polytope 1: the table, after the occupancy's one
     assert distance == pytest.approx(0.25, abs=1e-9)
     with pytest.raises(ValueError, match="static_obstacles"):
-        SpeedScaling(FakeKinematics(), SafetyConfig(), PERIOD, [np.full((1, 3), np.nan)])
+        SpeedScaling(FakeKinematics(), paper(), PERIOD, [np.full((1, 3), np.nan)])
 
 
 def test_prepared_obstacles_are_rebuilt_only_for_a_new_occupancy():
@@ -158,13 +164,13 @@ def test_failures_give_zero_and_set_the_flag(case):
     elif case == "short horizon":  # predicted over 0.3 s, the robot needs 0.5 s to stop
         fix(system, context, [box(5.0, 6.0)], horizon=0.3)
     delta, distance, binding = step(system, context)
-    assert delta == 0.0 and binding == (-1.0, -1.0)
+    assert delta == 0.0 and binding == (-1.0, -1.0, -1.0)
     state = context.get_discrete_state_vector().get_value()
     assert state[2] == 1.0  # stopped flag set
 
 
 def test_runs_in_a_simulator():
-    system, context = make(SafetyConfig())
+    system, context = make(paper())
     simulator = Simulator(system)
     fix(system, simulator.get_mutable_context(), [box(0.6, 0.9)])
     simulator.AdvanceTo(0.1)  # rising at 2 /s from the initial stop
@@ -177,9 +183,9 @@ def test_runs_in_a_simulator():
 
 def test_invalid_arguments_are_refused():
     with pytest.raises(ValueError, match="period"):
-        SpeedScaling(FakeKinematics(), SafetyConfig(), 0.0)
+        SpeedScaling(FakeKinematics(), paper(), 0.0)
     with pytest.raises(ValueError, match="safety.stopping_time"):
-        SpeedScaling(FakeKinematics(), SafetyConfig(stopping_time=-1.0), PERIOD)
+        SpeedScaling(FakeKinematics(), paper(stopping_time=-1.0), PERIOD)
 
 
 def test_with_the_irb140_segments():
@@ -187,7 +193,7 @@ def test_with_the_irb140_segments():
     from hrc_drake.robot.segments import SegmentKinematics, load_segments
 
     kinematics = SegmentKinematics(make_irb140_plant(), load_segments(), margin=0.05)
-    system, context = make(SafetyConfig(max_rise_rate=0.0), kinematics=kinematics)
+    system, context = make(paper(max_rise_rate=0.0), kinematics=kinematics)
     q = np.radians([0.0, 30.0, -10.0, 0.0, 70.0, 0.0])
     v = np.radians([60.0, 0, 0, 0, 0, 0])  # axis 1 turning: the arm sweeps sideways
     fix(system, context, [box(3.0, 3.5)], v=v, q=q)

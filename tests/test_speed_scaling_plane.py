@@ -1,0 +1,135 @@
+"""The SpeedScaling LeafSystem with the default plane rows: the certificate's inputs (the
+path parameter, the controller's delay line), slices, hysteresis from rest, fail safe."""
+
+import numpy as np
+import pytest
+
+from hrc_drake.human.polytope import Occupancy, OccupancySlice, Polytope
+from hrc_drake.robot.braking import BrakingConfig
+from hrc_drake.robot.irb140 import make_irb140_plant
+from hrc_drake.robot.path import load_path_config, make_path
+from hrc_drake.robot.segments import SegmentKinematics, load_segments
+from hrc_drake.safety import SafetyConfig
+from hrc_drake.systems.speed_scaling import SpeedScaling
+
+PERIOD = 0.004
+BRAKING = BrakingConfig()
+PENDING = BRAKING.delay_steps(PERIOD)
+KINEMATICS = SegmentKinematics(make_irb140_plant(), load_segments(), margin=0.05)
+PATH = make_path(load_path_config())
+SYSTEM = SpeedScaling(KINEMATICS, SafetyConfig(solver="closed_form"), PERIOD, (), PATH, BRAKING)
+TAU = 3.8  # between the rack and the box: the arm moves fast
+
+
+def tool_end(tau):
+    _, r_b, _, _ = KINEMATICS.evaluate(PATH.value(tau).ravel())
+    return r_b[-1]
+
+
+def ahead(distance):
+    """A small box ``distance`` m ahead of the tool, where the path takes it."""
+    direction = tool_end(TAU + 0.05) - tool_end(TAU)
+    centre = tool_end(TAU) + distance * direction / np.linalg.norm(direction)
+    corners = np.array(np.meshgrid(*[[-0.03, 0.03]] * 3, indexing="ij")).reshape(3, -1).T
+    return Polytope("forearm_right", centre + corners, human=0)
+
+
+def fix(context, polytopes=(), applied=1.0, command=None, slices=6, tau=TAU, valid=True):
+    """Inputs at ``tau`` with the controller at ``applied`` (its delay line full of it)."""
+    layers = tuple(OccupancySlice(0.09 * (k + 1), tuple(polytopes)) for k in range(slices))
+    occupancy = Occupancy(layers[-1].polytopes if layers else (), 0.55, valid, layers)
+    SYSTEM.GetInputPort("occupancy").FixValue(context, occupancy)
+    SYSTEM.GetInputPort("q").FixValue(context, PATH.value(tau).ravel())
+    SYSTEM.GetInputPort("v_nominal").FixValue(context, PATH.derivative().value(tau).ravel())
+    SYSTEM.GetInputPort("tau").FixValue(context, [tau])
+    SYSTEM.GetInputPort("controller_state").FixValue(context, np.full(1 + PENDING, applied))
+    state = context.get_mutable_discrete_state_vector()
+    state.SetAtIndex(0, applied if command is None else command)
+    state.SetAtIndex(2, float(applied == 0.0))
+
+
+def step(context):
+    context.SetDiscreteState(SYSTEM.EvalUniquePeriodicDiscreteUpdate(context))
+    return (SYSTEM.GetOutputPort("speed_scaling").Eval(context)[0],
+            SYSTEM.GetOutputPort("min_distance").Eval(context)[0],
+            tuple(SYSTEM.GetOutputPort("binding").Eval(context)))
+
+
+def test_ports_and_initial_state():
+    assert [SYSTEM.get_input_port(i).get_name() for i in range(5)] == [
+        "occupancy", "q", "v_nominal", "tau", "controller_state"]
+    assert SYSTEM.GetInputPort("controller_state").size() == 1 + PENDING
+    context = SYSTEM.CreateDefaultContext()
+    assert SYSTEM.GetOutputPort("speed_scaling").Eval(context)[0] == 0.0  # starts stopped
+
+
+def test_an_empty_cell_rises_from_rest_at_the_rise_rate_and_runs_at_one():
+    context = SYSTEM.CreateDefaultContext()
+    fix(context, applied=0.0)
+    delta, distance, binding = step(context)
+    assert delta == pytest.approx(2.0 * PERIOD)  # max_rise_rate 2 /s from rest
+    assert distance == np.inf and binding == (-1.0, -1.0, -1.0)
+    fix(context, applied=1.0)
+    assert step(context)[0] == 1.0
+
+
+def test_an_obstacle_ahead_stops_the_robot_in_time_and_names_its_slice():
+    context = SYSTEM.CreateDefaultContext()
+    fix(context, [ahead(3.0)])
+    assert step(context)[0] == 1.0
+    # At full speed the delay line alone carries the tool ~5 cm: 0.2 m ahead is too close
+    # for any command, so 0 (the stop certified before) with the slice that broke.
+    fix(context, [ahead(0.2)])
+    delta, distance, binding = step(context)
+    assert delta == 0.0
+    assert binding[0] == 3.0 and binding[1] == 0.0 and binding[2] >= 0.0
+    assert 0.0 < distance < 0.2 - KINEMATICS.clearance[3]
+    # At half speed the same obstacle leaves room: the robot goes on (rise-limited).
+    fix(context, [ahead(0.2)], applied=0.5)
+    assert step(context)[0] == pytest.approx(0.5 + 2.0 * PERIOD)
+
+
+def test_at_rest_it_restarts_only_with_room_to_spare():
+    threshold = SafetyConfig().hysteresis_threshold
+    context = SYSTEM.CreateDefaultContext()
+    # Just clear enough to move a little, not with the extra hysteresis clearance.
+    fix(context, [ahead(0.2)], applied=0.0)
+    assert step(context)[0] == 0.0
+    assert context.get_discrete_state_vector().GetAtIndex(2) == 1.0
+    fix(context, [ahead(0.2 + threshold + 0.3)], applied=0.0)
+    assert step(context)[0] > 0.0
+
+
+@pytest.mark.parametrize("case", ["no controller state", "nan tau", "invalid occupancy",
+                                  "nan vertices", "short horizon"])
+def test_failures_give_zero(case):
+    context = SYSTEM.CreateDefaultContext()
+    fix(context, [ahead(3.0)])
+    assert step(context)[0] == 1.0
+    if case == "no controller state":
+        fresh = SYSTEM.CreateDefaultContext()
+        for name in ("occupancy", "q", "v_nominal", "tau"):
+            port = SYSTEM.GetInputPort(name)
+            port.FixValue(fresh, port.Eval(context))
+        fresh.get_mutable_discrete_state_vector().SetAtIndex(0, 1.0)
+        context = fresh
+    elif case == "nan tau":
+        SYSTEM.GetInputPort("tau").FixValue(context, [np.nan])
+    elif case == "invalid occupancy":
+        fix(context, [ahead(3.0)], valid=False)
+    elif case == "nan vertices":
+        fix(context, [Polytope("head", np.full((4, 3), np.nan), human=0)])
+    elif case == "short horizon":
+        occupancy = SYSTEM.GetInputPort("occupancy").Eval(context)
+        SYSTEM.GetInputPort("occupancy").FixValue(
+            context, Occupancy(occupancy.polytopes, 0.3, True, occupancy.slices))
+    delta, _, binding = step(context)
+    assert delta == 0.0 and binding[:2] == (-1.0, -1.0)
+    assert context.get_discrete_state_vector().GetAtIndex(2) == 1.0
+
+
+def test_plane_rows_need_the_path_and_the_braking():
+    with pytest.raises(ValueError, match="path and the braking"):
+        SpeedScaling(KINEMATICS, SafetyConfig(), PERIOD)
+    with pytest.raises(ValueError, match="semantics"):
+        SafetyConfig(rows="paper").validate()
