@@ -14,6 +14,10 @@ SUBCOMMANDS = {
         "hrc_drake.simulation",
         "Run a case-study scenario; write the log, the Fig. 9 plots and an HTML replay.",
     ),
+    "compare": (
+        "hrc_drake.compare",
+        "Every scenario under every speed law (occupancy, ssm, zone, none): table and plots.",
+    ),
     "demo": (
         "hrc_drake.demo",
         "Play the pick-and-place path in Meshcat under a constant or scripted speed scaling.",

@@ -82,6 +82,12 @@ def load_deployment(filename=None) -> tuple[DeploymentConfig, Scenario]:
     if not scenario_file.is_absolute():
         scenario_file = filename.parent / scenario_file
     scenario = load_scenario(scenario_file)
+    if scenario.safety.law == "none":
+        raise ValueError(
+            f"{scenario_file}: safety.law 'none' runs the robot at full speed whatever the "
+            "humans do; it is a reference for `hrc-drake compare` only, and `hrc-drake run` "
+            "refuses it. Choose occupancy, ssm or zone."
+        )
     scenario.control_period = config.control_period
     scenario.validate()
     return config, scenario

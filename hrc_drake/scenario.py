@@ -27,6 +27,7 @@ from hrc_drake.robot.braking import BrakingConfig
 from hrc_drake.robot.path import PathConfig
 from hrc_drake.safety import SafetyConfig
 from hrc_drake.systems.human_pose_source import PiecewiseLinearMotion
+from hrc_drake.tracking.clip import ClipConfig, ClipFit, fit_clip
 
 DEFAULT_SCENARIO = "scenarios/case_study.yaml"
 BASE_MODELS = ("unicycle", "omnidirectional", "paper")
@@ -113,25 +114,51 @@ class HumanWaypoint:
 
 @dataclass
 class HumanScript:
-    """One scripted human: a name and a timed list of waypoints, linear in between."""
+    """One scripted human: a name and a timed list of waypoints, linear in between; or,
+    instead of the waypoints, a recorded ``clip`` (``hrc_drake.tracking.clip``: the model
+    fitted to a BVH, ASF/AMC or JSON-lines file placed in the cell)."""
 
     name: str = "worker"
     waypoints: list[HumanWaypoint] = field(default_factory=list)
+    clip: ClipConfig | None = None
 
     def motion(self) -> PiecewiseLinearMotion:
+        if self.clip is not None:
+            fitted = self.clip_fit()
+            return PiecewiseLinearMotion(fitted.times + self.clip.start_time,
+                                         fitted.configurations)
         return PiecewiseLinearMotion(
             [w.time for w in self.waypoints], [w.configuration() for w in self.waypoints]
         )
+
+    def clip_fit(self) -> ClipFit:
+        """The fitted clip (``validate`` fits it, for the scenario's body dimensions)."""
+        fitted = getattr(self, "_clip_fit", None)
+        if fitted is None:
+            raise RuntimeError(f"human {self.name!r}: validate the scenario before its motion")
+        return fitted
 
     def validate(self, model: HumanModel, base_model: str, prefix: str) -> None:
         """Shapes, times, joint limits and rate limits of the script.
 
         Between waypoints the motion is linear, so the rates are constant and
         are checked exactly; joint limits are checked at the waypoints and at
-        points in between (the coupled limits (15c) are not convex).
+        points in between (the coupled limits (15c) are not convex). A clip is
+        fitted (its frames within the joint limits by construction) and not
+        held to the rate limits: it is a measurement of what a person did,
+        which is what the comparison wants to see.
         """
         if not self.name or not self.name.isidentifier():
             raise ValueError(f"{prefix}.name must be a simple identifier, got {self.name!r}")
+        if self.clip is not None:
+            if self.waypoints:
+                raise ValueError(f"{prefix}: give either waypoints or a clip, not both")
+            self.clip.validate(f"{prefix}.clip")
+            try:
+                self._clip_fit = fit_clip(self.clip, model)
+            except (ValueError, OSError) as error:
+                raise ValueError(f"{prefix}.clip: {error}") from error
+            return
         if not self.waypoints:
             raise ValueError(f"{prefix}.waypoints must list at least one waypoint")
         for i, waypoint in enumerate(self.waypoints):

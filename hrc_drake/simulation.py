@@ -21,11 +21,12 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
+from hrc_drake.human.limbs import limb_vertices_many
 from hrc_drake.plots import plot_scaling_distance, plot_tcp_speed
 from hrc_drake.replay import write_replay_html
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
-from hrc_drake.safety import segment_polytope_distance
+from hrc_drake.safety.clearance import capsule_clearances
 from hrc_drake.scenario import Scenario, load_scenario
 from hrc_drake.station import build_diagram
 from hrc_drake.systems.run_logger import write_log_csv
@@ -46,22 +47,28 @@ class RunResult:
     wall_time: float
 
 
-def body_clearance(log: dict, model, kinematics, stride: int = 25) -> float:
-    """Smallest free distance (m) from a robot segment's capsule to a human's TRUE body.
+def true_body_clearances(log: dict, model, kinematics) -> np.ndarray:
+    """Per log row (every control period), the smallest free distance (m) from a robot
+    segment's capsule to any human's TRUE body: ``dist(segment, limb box) - radius`` over
+    every segment and limb (``model.limb_vertices`` of the logged true configurations); 0 or
+    less is contact. ``inf`` in every row when nobody's truth was logged."""
+    count = len(log["time"])
+    humans = log["human_configurations"]  # (n, k, 12)
+    if count == 0 or humans.shape[1] == 0:
+        return np.full(count, np.inf)
+    ends = [kinematics.evaluate(q)[:2] for q in log["q"]]
+    r_a = np.array([a for a, _ in ends])
+    r_b = np.array([b for _, b in ends])
+    limbs = limb_vertices_many(model, humans.reshape(-1, humans.shape[2]))
+    bodies = limbs.reshape(count, -1, limbs.shape[2], 3)  # every human's limbs in one row
+    return capsule_clearances(r_a, r_b, kinematics.radii, bodies)
 
-    Every ``stride``-th log row: the segments at the logged ``q`` against the
-    limbs of the logged true configurations (``model.limb_vertices``), i.e.
-    ``dist(segment, limb) - radius``. ``inf`` when nobody's truth was logged.
-    """
-    closest = np.inf
-    for row in range(0, len(log["time"]), stride):
-        r_a, r_b, _, _ = kinematics.evaluate(log["q"][row])
-        for p in log["human_configurations"][row]:
-            for vertices in model.limb_vertices(p).values():
-                for i, radius in enumerate(kinematics.radii):
-                    distance = segment_polytope_distance(r_a[i], r_b[i], vertices) - radius
-                    closest = min(closest, distance)
-    return float(closest)
+
+def body_clearance(log: dict, model, kinematics) -> float:
+    """Smallest free distance (m) from a robot capsule to a human's true body over the run
+    (``true_body_clearances``, every control period)."""
+    clearances = true_body_clearances(log, model, kinematics)
+    return float(clearances.min()) if clearances.size else float("inf")
 
 
 def summarize(log: dict, period: float) -> dict:

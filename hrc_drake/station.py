@@ -4,6 +4,9 @@
 ``MakeHardwareStation`` in R. Tedrake's *manipulation* package)::
 
     pose source --human_poses--> OccupancyPredictor --occupancy--> SpeedScaling
+    (or the speed law of scenario.safety.law, hrc_drake.systems.speed_laws: ssm and zone
+     read human_poses, none reads nothing; the occupancy is predicted for every law, for
+     the log and the replay)
     SpeedScaling --speed_scaling (commanded)--> ControllerResponse
     ControllerResponse --applied_speed_scaling--> TimeScaledTrajectorySource
     TimeScaledTrajectorySource --q, v_nominal--> SpeedScaling
@@ -34,7 +37,7 @@ from hrc_drake.systems.controller_response import ControllerResponse
 from hrc_drake.systems.human_pose_source import ScriptedHumanPoseSource
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 from hrc_drake.systems.run_logger import RunLogger
-from hrc_drake.systems.speed_scaling import SpeedScaling
+from hrc_drake.systems.speed_laws import connect_speed_law, make_speed_law
 from hrc_drake.systems.trajectory_source import TimeScaledTrajectorySource
 from hrc_drake.visualization import HumanOccupancyVisualizer, draw_polytopes
 
@@ -66,7 +69,7 @@ class StationHandles:
     kinematics: SegmentKinematics
     pose_source: LeafSystem
     predictor: OccupancyPredictor
-    speed_scaling: SpeedScaling
+    speed_scaling: LeafSystem
     response: ControllerResponse
     trajectory_source: TimeScaledTrajectorySource
     logger: RunLogger
@@ -125,16 +128,18 @@ def build_diagram(
     builder.Connect(pose_source.GetOutputPort("human_poses"), predictor.GetInputPort("human_poses"))
 
     kinematics = SegmentKinematics(make_irb140_plant(), segments, scenario.safety.margin)
-    scaling = builder.AddNamedSystem(
-        "speed_scaling", SpeedScaling(kinematics, scenario.safety, period, obstacles)
-    )
+    # The speed law of scenario.safety.law; every law has SpeedScaling's outputs.
+    scaling = builder.AddNamedSystem("speed_scaling", make_speed_law(scenario, kinematics, model))
     response = builder.AddNamedSystem(
         "controller_response", ControllerResponse(scenario.braking, period)
     )
     source = builder.AddNamedSystem("trajectory_source", TimeScaledTrajectorySource(path, period))
-    builder.Connect(predictor.GetOutputPort("occupancy"), scaling.GetInputPort("occupancy"))
-    builder.Connect(source.GetOutputPort("q"), scaling.GetInputPort("q"))
-    builder.Connect(source.GetOutputPort("v_nominal"), scaling.GetInputPort("v_nominal"))
+    connect_speed_law(builder, scaling, {
+        "occupancy": predictor.GetOutputPort("occupancy"),
+        "human_poses": pose_source.GetOutputPort("human_poses"),
+        "q": source.GetOutputPort("q"),
+        "v_nominal": source.GetOutputPort("v_nominal"),
+    })
     builder.Connect(scaling.GetOutputPort("speed_scaling"), response.GetInputPort("speed_scaling"))
     builder.Connect(
         response.GetOutputPort("applied_speed_scaling"), source.GetInputPort("speed_scaling")

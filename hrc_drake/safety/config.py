@@ -1,10 +1,15 @@
 """Configuration of the speed scaling (loadable with ``yaml_load_typed``)."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from hrc_drake.safety.lp import SOLVERS
+from hrc_drake.safety.ssm import SsmConfig
+from hrc_drake.safety.zone import ZoneConfig
+
+LAWS = ("occupancy", "ssm", "zone", "none")
+"""The speed laws a scenario can select (``hrc_drake.systems.speed_laws``)."""
 
 
 @dataclass
@@ -22,6 +27,10 @@ class SafetyConfig:
     ``solver``: "clp" (LP in MathematicalProgram with ClpSolver) or "closed_form".
     ``max_rise_rate`` (1/s): delta may rise at most this much per second (smooth
     resumption); drops are immediate. 0 turns the limit off.
+    ``law``: the speed law, ``occupancy`` (this project's, the default), ``ssm`` (ISO/TS
+    15066 speed and separation monitoring, parameters in ``ssm``), ``zone`` (a stop zone,
+    ``zone``) or ``none`` (full speed whatever the humans do: a reference for comparisons,
+    refused by ``hrc-drake run``).
     """
 
     stopping_time: float = 0.5
@@ -29,6 +38,9 @@ class SafetyConfig:
     hysteresis_threshold: float = 0.15
     solver: str = "clp"
     max_rise_rate: float = 2.0
+    law: str = "occupancy"
+    ssm: SsmConfig = field(default_factory=SsmConfig)
+    zone: ZoneConfig = field(default_factory=ZoneConfig)
 
     def validate(self, prefix: str = "safety") -> None:
         if not np.isfinite(self.stopping_time) or self.stopping_time <= 0.0:
@@ -39,3 +51,7 @@ class SafetyConfig:
                 raise ValueError(f"{prefix}.{name} must be a finite number >= 0, got {value!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"{prefix}.solver must be one of {SOLVERS}, got {self.solver!r}")
+        if self.law not in LAWS:
+            raise ValueError(f"{prefix}.law must be one of {LAWS}, got {self.law!r}")
+        self.ssm.validate(f"{prefix}.ssm")
+        self.zone.validate(f"{prefix}.zone")
