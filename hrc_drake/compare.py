@@ -1,7 +1,7 @@
 """``hrc-drake compare``: every scenario under every speed law, side by side.
 
     hrc-drake compare [FILES or FOLDERS] [--laws occupancy ssm zone none] [--output DIR]
-                      [--duration S] [--jobs N]
+                      [--duration S] [--jobs N] [--readme README.md]
 
 With no files it runs the suite, ``models/scenarios/suite/``. Each (scenario, law) is one
 run in its own process (``--jobs``, default one per core): the task is the scenario file's
@@ -15,6 +15,9 @@ a process boundary. Writes to ``outputs/compare/``:
 - ``progress.png``: one bar chart of progress;
 - ``runs/<scenario>__<law>.csv``: per control period, time, delta commanded and applied,
   clearance to the true body, whether the robot moves, the nearest worker's distance.
+
+``--readme README.md`` also puts the table into the README between its compare-table markers:
+``hrc-drake compare --output docs/compare --readme README.md`` regenerates what the README shows.
 
 Every metric is measured against the workers' TRUE bodies (the configuration at that instant,
 not the delayed sensor pose), every control period.
@@ -159,7 +162,7 @@ def measure(log: dict, scenario, law: str, clearance: np.ndarray, distance: np.n
     return RunMetrics(
         scenario=scenario.name,
         law=law,
-        duration=float(len(log["time"]) * period),
+        duration=float(log["time"][-1] - log["time"][0]),
         progress=float(log["cycle"][-1] + log["tau"][-1] / cycle_time),
         time_at_full_speed=float(np.count_nonzero(log["delta_applied"] >= FULL_SPEED) * period),
         time_stopped=float(np.count_nonzero(~moving) * period),
@@ -350,27 +353,30 @@ def write_tables(metrics: list[RunMetrics], output: Path, wall_time: float) -> t
 
 def plot_deltas(scenario: str, series: dict, laws, path: Path) -> Path:
     """Commanded delta of every law over time, and the nearest worker's distance."""
-    figure = Figure(figsize=(9, 3.6), dpi=110)
+    figure = Figure(figsize=(10, 4.0), dpi=110)
     axis = figure.subplots()
     for law in laws:
         data = series[(scenario, law)]
+        reference = law == "none"  # underneath, so the laws it would hide stay visible
         axis.plot(data["time"], data["delta"], color=LAW_COLOURS.get(law), label=law,
-                  linewidth=1.2)
+                  linewidth=1.0 if reference else 1.4, linestyle="--" if reference else "-",
+                  zorder=1 if reference else 2)
     axis.set_ylim(-0.05, 1.1)
     axis.set_xlabel("time (s)")
     axis.set_ylabel("commanded delta")
     distance_axis = axis.twinx()
     reference = series[(scenario, laws[0])]
-    distance_axis.plot(reference["time"], reference["distance"], color="black", alpha=0.35,
-                       linestyle=":", label="nearest worker from the base")
-    distance_axis.set_ylabel("worker distance from the base (m)")
+    distance_axis.plot(reference["time"], reference["distance"], color="black", alpha=0.4,
+                       linestyle=":", label="nearest worker's distance from the base (m)")
+    distance_axis.set_ylabel("distance from the base (m)")
     distance_axis.set_ylim(bottom=0.0)
     lines, labels = axis.get_legend_handles_labels()
     more = distance_axis.get_legend_handles_labels()
-    axis.legend(lines + more[0], labels + more[1], loc="lower left", fontsize=8)
-    axis.set_title(f"{scenario}: speed scaling of each law")
+    figure.legend(lines + more[0], labels + more[1], loc="lower center", ncol=len(laws) + 1,
+                  fontsize=8, frameon=False)
+    axis.set_title(f"{scenario}: commanded speed scaling of each law")
     axis.grid(alpha=0.3)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0.07, 1, 1))
     figure.savefig(path)
     return path
 
@@ -424,6 +430,26 @@ def compare(paths=(), laws=LAWS, output: Path = DEFAULT_OUTPUT, duration=None, j
     return metrics, paths
 
 
+README_BEGIN = "<!-- compare-table: written by `hrc-drake compare --readme` -->"
+README_END = "<!-- /compare-table -->"
+
+
+def readme_parts(readme: Path) -> tuple[str, str]:
+    """The README's text before and after its compare-table markers (they must be there)."""
+    text = Path(readme).read_text()
+    if text.count(README_BEGIN) != 1 or text.count(README_END) != 1:
+        raise ValueError(f"{readme}: needs one {README_BEGIN!r} and one {README_END!r} line")
+    head, rest = text.split(README_BEGIN)
+    return head, rest.split(README_END)[1]
+
+
+def update_readme(readme: Path, table_md: Path) -> None:
+    """Put ``table_md`` between the README's compare-table markers."""
+    head, tail = readme_parts(readme)
+    Path(readme).write_text(f"{head}{README_BEGIN}\n{Path(table_md).read_text()}{README_END}"
+                            f"{tail}")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenarios", nargs="*",
                         help="scenario files or folders (default: models/scenarios/suite/)")
@@ -435,6 +461,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="simulated seconds of every scenario (default: each file's own)")
     parser.add_argument("--jobs", type=int, default=None,
                         help="parallel processes (default: one per core)")
+    parser.add_argument("--readme", default=None,
+                        help="also write the table into this README, between its "
+                             "compare-table markers")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -442,11 +471,15 @@ def main(args: argparse.Namespace) -> int:
         print(f"hrc-drake compare: --duration must be > 0, got {args.duration}", file=sys.stderr)
         return 2
     try:
+        if args.readme:
+            readme_parts(Path(args.readme))  # before the runs, not after them
         metrics, paths = compare(args.scenarios, args.laws, Path(args.output), args.duration,
                                  args.jobs)
     except (ValueError, FileNotFoundError, RuntimeError) as error:
         print(f"hrc-drake compare: {error}", file=sys.stderr)
         return 2
+    if args.readme:
+        update_readme(Path(args.readme), Path(paths["table_md"]))
     print(Path(paths["table_md"]).read_text(), end="")
     print(f"outputs in {Path(args.output).resolve()}/")
     return 0
