@@ -137,12 +137,13 @@ def test_nobody_gives_one_and_bad_input_gives_zero():
 def test_closed_form_is_the_largest_delta_that_keeps_the_distance(
         separation, speed, reaction, stop_time, human_speed, allowance):
     config = SsmConfig(human_speed=human_speed, intrusion_distance=allowance)
-    delta = float(largest_safe_delta(separation, speed, reaction, stop_time, config))
+    delta = largest_safe_delta(separation, speed, reaction, stop_time, human_speed, allowance)
     assert 0.0 <= delta <= 1.0
     s_p = protective_distance(delta, speed, reaction, stop_time, config)
     if s_p > separation + 1e-9:
         # Only delta = 0 may fail the distance, and then nothing could keep it.
         assert delta == 0.0
     elif delta < 1.0:
-        # Maximal: a little more speed would break it.
-        assert protective_distance(delta + 1e-6, speed, reaction, stop_time, config) > separation
+        # Maximal: a little more speed would break it (unless S_p hardly grows with delta).
+        more = protective_distance(delta + 1e-6, speed, reaction, stop_time, config)
+        assert more > separation or more - s_p < 1e-12

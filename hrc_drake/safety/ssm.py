@@ -39,6 +39,7 @@ carry the standard's allowances).
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 DEFAULT_HUMAN_SPEED = 1.6
 """v_h (m/s): ISO/TS 15066:2016 5.5.4 takes ISO 13855's walking speed, 1600 mm/s, where the
@@ -106,66 +107,86 @@ def protective_distance(delta, approach_speed, reaction_time, stop_time: float,
     return human + reaction + stopping + config.allowance
 
 
-def largest_safe_delta(separation, approach_speed, reaction_time, stop_time: float,
-                       config: SsmConfig) -> np.ndarray:
-    """Largest delta in [0, 1] with ``separation >= S_p(delta)``, per pair (closed form).
+@njit(cache=True)
+def largest_safe_delta(separation: float, approach_speed: float, reaction_time: float,
+                       stop_time: float, human_speed: float, allowance: float) -> float:
+    """Largest delta in [0, 1] with ``separation >= S_p(delta)`` for one pair (closed form).
 
     ``A d^2 + B d + K <= 0`` with A = w stop_time / 2, B = v_h stop_time + w T_r and
-    K = v_h T_r + C + Z - separation; the root is taken as ``-2K / (B + sqrt(B^2 - 4AK))``,
-    which does not cancel. K > 0 (even a robot at rest is too close) gives 0.
+    K = v_h T_r + C + Z - separation (``allowance`` = C + Z_d + Z_r); the root is taken as
+    ``-2K / (B + sqrt(B^2 - 4AK))``, which does not cancel. K > 0 (even a robot at rest is
+    too close) gives 0; anything non-finite gives 0.
     """
-    separation = np.asarray(separation, dtype=float)
-    w = np.asarray(approach_speed, dtype=float)
-    reaction_time = np.asarray(reaction_time, dtype=float)
-    a = 0.5 * w * stop_time
-    b = config.human_speed * stop_time + w * reaction_time
-    slack = separation - config.human_speed * reaction_time - config.allowance  # -K
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = 2.0 * slack / (b + np.sqrt(b * b + 4.0 * a * slack))
-    root = np.where((a <= 0.0) & (b <= 0.0), np.inf, root)  # nothing grows with delta
-    delta = np.where(slack >= 0.0, root, 0.0)
-    delta = np.where(np.isfinite(separation), delta, 0.0)
-    return np.clip(np.nan_to_num(delta, nan=0.0, posinf=1.0), 0.0, 1.0)
+    a = 0.5 * approach_speed * stop_time
+    b = human_speed * stop_time + approach_speed * reaction_time
+    slack = separation - human_speed * reaction_time - allowance  # -K
+    if not (slack >= 0.0 and a >= 0.0 and b >= 0.0) or not np.isfinite(a + b + slack):
+        return 0.0
+    denominator = b + np.sqrt(b * b + 4.0 * a * slack)
+    if denominator <= 0.0:  # b = 0 and a * slack = 0
+        return 1.0 if a <= 0.0 else 0.0  # nothing grows with delta / no slack to grow into
+    return min(2.0 * slack / denominator, 1.0)
 
 
-def separations(r_a, r_b, radii, points):
-    """Per (segment, point): the separation (point to segment, less the radius) (m, k) and the
-    unit vector (m, k, 3) from the segment's nearest point to the point."""
-    edge = r_b - r_a  # (m, 3)
-    offset = points[None, :, :] - r_a[:, None, :]  # (m, k, 3)
-    length2 = np.einsum("ij,ij->i", edge, edge)
-    s = np.clip(np.einsum("ikj,ij->ik", offset, edge) / length2[:, None], 0.0, 1.0)
-    diff = offset - s[:, :, None] * edge[:, None, :]
-    distance = np.sqrt(np.einsum("ikj,ikj->ik", diff, diff))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        unit = diff / distance[:, :, None]
-    return distance - radii[:, None], unit
+@njit(cache=True)
+def _scale_pairs(r_a, r_b, J_a, J_b, radii, v_nominal, keypoints, reaction_times, stop_time,
+                 human_speed, allowance):
+    """(delta, smallest separation, binding segment, binding keypoint) over every pair; see
+    ``ssm_speed_scaling``. Any non-finite input gives delta 0."""
+    segments, joints = r_a.shape[0], v_nominal.shape[0]
+    best, closest, segment, keypoint = 1.0, np.inf, -1, -1
+    for i in range(segments):
+        v_a = np.zeros(3)
+        v_b = np.zeros(3)
+        for axis in range(3):
+            for j in range(joints):
+                v_a[axis] += J_a[i, axis, j] * v_nominal[j]
+                v_b[axis] += J_b[i, axis, j] * v_nominal[j]
+        edge = r_b[i] - r_a[i]
+        length2 = edge[0] ** 2 + edge[1] ** 2 + edge[2] ** 2
+        fastest = max(np.sqrt(v_a @ v_a), np.sqrt(v_b @ v_b))
+        for k in range(keypoints.shape[0]):
+            offset = keypoints[k] - r_a[i]
+            s = min(max((offset @ edge) / length2, 0.0), 1.0)
+            diff = offset - s * edge
+            distance = np.sqrt(diff @ diff)
+            separation = distance - radii[i]
+            if distance > 0.0:
+                # The plane through the nearest point, normal to diff, separates them: every
+                # point of the segment approaches it at most as fast as its faster end.
+                towards = max((diff @ v_a) / distance, (diff @ v_b) / distance, 0.0)
+            else:
+                towards = fastest  # on the axis: no direction, take the full speed
+            delta = largest_safe_delta(separation, towards, reaction_times[k], stop_time,
+                                       human_speed, allowance)
+            if not np.isfinite(separation + towards):
+                delta = 0.0
+            if separation < closest:
+                closest = separation
+            if delta < best:
+                best, segment, keypoint = delta, i, k
+    return best, closest, segment, keypoint
 
 
 def ssm_speed_scaling(r_a, r_b, J_a, J_b, radii, v_nominal, keypoints, reaction_times,
                       stop_time: float, config: SsmConfig) -> SsmResult:
     """The SSM speed scaling for segments ``[r_a, r_b]`` (m, 3) with Jacobians (m, 3, n),
     capsule ``radii`` (m,), the path's nominal joint velocity (n,), keypoints (k, 3) and
-    each keypoint's reaction time T_r (k,). Any non-finite input gives delta = 0."""
-    r_a, r_b = np.asarray(r_a, float), np.asarray(r_b, float)
-    keypoints = np.asarray(keypoints, float).reshape(-1, 3)
-    reaction_times = np.asarray(reaction_times, float).reshape(-1)
+    each keypoint's reaction time T_r (k,): the smallest ``largest_safe_delta`` over every
+    (segment, keypoint) pair, compiled. Any non-finite input gives delta = 0."""
+    keypoints = np.ascontiguousarray(keypoints, dtype=float).reshape(-1, 3)
+    reaction_times = np.ascontiguousarray(reaction_times, dtype=float).reshape(-1)
     if keypoints.shape[0] != reaction_times.shape[0]:
         raise ValueError("one reaction time per keypoint")
     if keypoints.shape[0] == 0:
         return SsmResult(1.0, float("inf"), None)
-    inputs = (r_a, r_b, J_a, J_b, v_nominal, keypoints, reaction_times)
-    if not all(np.all(np.isfinite(x)) for x in inputs):
+    arrays = [np.ascontiguousarray(x, dtype=float) for x in (r_a, r_b, J_a, J_b, radii,
+                                                              v_nominal)]
+    if not all(np.isfinite(x).all() for x in arrays + [keypoints, reaction_times]):
         return SsmResult(0.0, 0.0, None)
-    v_a = np.asarray(J_a, float) @ np.asarray(v_nominal, float)  # (m, 3)
-    v_b = np.asarray(J_b, float) @ np.asarray(v_nominal, float)
-    separation, unit = separations(r_a, r_b, np.asarray(radii, float), keypoints)
-    towards = np.maximum(np.einsum("ikj,ij->ik", unit, v_a), np.einsum("ikj,ij->ik", unit, v_b))
-    fastest = np.maximum(np.linalg.norm(v_a, axis=1), np.linalg.norm(v_b, axis=1))
-    # A keypoint on the segment's axis has no direction: take the segment's full speed.
-    towards = np.where(np.isfinite(towards), np.maximum(towards, 0.0), fastest[:, None])
-    deltas = largest_safe_delta(separation, towards, reaction_times[None, :], stop_time, config)
-    index = np.unravel_index(int(np.argmin(deltas)), deltas.shape)
-    delta = float(deltas[index])
-    binding = (int(index[0]), int(index[1])) if delta < 1.0 else None
-    return SsmResult(delta, float(max(separation.min(), 0.0)), binding)
+    delta, closest, segment, keypoint = _scale_pairs(
+        *arrays, keypoints, reaction_times, float(stop_time), float(config.human_speed),
+        float(config.allowance))
+    delta = min(max(float(delta), 0.0), 1.0) if np.isfinite(delta) else 0.0
+    binding = (int(segment), int(keypoint)) if delta < 1.0 and segment >= 0 else None
+    return SsmResult(delta, max(float(closest), 0.0), binding)
