@@ -21,11 +21,12 @@ import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
+from hrc_drake.human.limbs import limb_vertices_many
 from hrc_drake.plots import plot_scaling_distance, plot_tcp_speed
 from hrc_drake.replay import write_replay_html
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
-from hrc_drake.safety import segment_polytope_distance
+from hrc_drake.safety.clearance import capsule_clearances
 from hrc_drake.scenario import Scenario, load_scenario
 from hrc_drake.station import build_diagram
 from hrc_drake.systems.run_logger import write_log_csv
@@ -46,34 +47,43 @@ class RunResult:
     wall_time: float
 
 
+#: A joint moving less than this (rad) in a control period does not move.
+STILL = 1e-12
+
+
 def robot_moving(log: dict) -> np.ndarray:
-    """Per log row, whether the robot moves in that control period (its joints change
-    before the next row)."""
+    """Per log row: the joints moved in the period before it or move in the one after it (a
+    robot that has just stopped against a person has hit them)."""
     q = log["q"]
+    step = np.any(np.abs(np.diff(q, axis=0)) > STILL, axis=1)  # row k -> k + 1
     moving = np.zeros(len(q), dtype=bool)
-    moving[:-1] = np.any(q[1:] != q[:-1], axis=1)
+    moving[:-1] |= step
+    moving[1:] |= step
     return moving
 
 
-def body_clearance(log: dict, model, kinematics, stride: int = 25,
-                   rows: np.ndarray | None = None) -> float:
-    """Smallest free distance (m) from a robot segment's capsule to a human's TRUE body.
+def true_body_clearances(log: dict, model, kinematics) -> np.ndarray:
+    """Per log row (every control period), the smallest free distance (m) from a robot
+    segment's capsule to any human's TRUE body: ``dist(segment, limb box) - radius`` over
+    every segment and limb (``model.limb_vertices`` of the logged true configurations); 0 or
+    less is contact. ``inf`` in every row when nobody's truth was logged."""
+    count = len(log["time"])
+    humans = log["human_configurations"]  # (n, k, 12)
+    if count == 0 or humans.shape[1] == 0:
+        return np.full(count, np.inf)
+    ends = [kinematics.evaluate(q)[:2] for q in log["q"]]
+    r_a = np.array([a for a, _ in ends])
+    r_b = np.array([b for _, b in ends])
+    limbs = limb_vertices_many(model, humans.reshape(-1, humans.shape[2]))
+    bodies = limbs.reshape(count, -1, limbs.shape[2], 3)  # every human's limbs in one row
+    return capsule_clearances(r_a, r_b, kinematics.radii, bodies)
 
-    Every ``stride``-th log row (among ``rows``, a mask, when given): the segments at
-    the logged ``q`` against the limbs of the logged true configurations
-    (``model.limb_vertices``), i.e. ``dist(segment, limb) - radius``. ``inf`` when
-    nobody's truth was logged.
-    """
-    closest = np.inf
-    chosen = np.arange(len(log["time"])) if rows is None else np.flatnonzero(rows)
-    for row in chosen[::stride]:
-        r_a, r_b, _, _ = kinematics.evaluate(log["q"][row])
-        for p in log["human_configurations"][row]:
-            for vertices in model.limb_vertices(p).values():
-                for i, radius in enumerate(kinematics.radii):
-                    distance = segment_polytope_distance(r_a[i], r_b[i], vertices) - radius
-                    closest = min(closest, distance)
-    return float(closest)
+
+def body_clearance(log: dict, model, kinematics) -> float:
+    """Smallest free distance (m) from a robot capsule to a human's true body over the run
+    (``true_body_clearances``, every control period)."""
+    clearances = true_body_clearances(log, model, kinematics)
+    return float(clearances.min()) if clearances.size else float("inf")
 
 
 def summarize(log: dict, period: float) -> dict:
@@ -124,11 +134,11 @@ def run_scenario(
     )
     summary = summarize(log, scenario.control_period)
     moving = robot_moving(log)
-    model = scenario.human_model()
+    clearances = true_body_clearances(log, scenario.human_model(), kinematics)
     # Contact with a robot at rest is allowed under stop_before_contact (ISO/TS 15066
-    # 5.5.4); with a moving one never. Every moving row is checked.
-    summary["minimum_clearance_moving"] = body_clearance(log, model, kinematics, 1, moving)
-    summary["minimum_clearance_at_rest"] = body_clearance(log, model, kinematics, 25, ~moving)
+    # 5.5.4); with a moving one never.
+    summary["minimum_clearance_moving"] = float(clearances[moving].min(initial=np.inf))
+    summary["minimum_clearance_at_rest"] = float(clearances[~moving].min(initial=np.inf))
     return RunResult(
         log=log,
         snapshots=list(handles.logger.snapshots),

@@ -1,10 +1,15 @@
 """Configuration of the speed scaling (loadable with ``yaml_load_typed``)."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from hrc_drake.safety.lp import SOLVERS
+from hrc_drake.safety.ssm import SsmConfig
+from hrc_drake.safety.zone import ZoneConfig
+
+LAWS = ("occupancy", "ssm", "zone", "none")
+"""The speed laws a scenario can select (``hrc_drake.systems.speed_laws``)."""
 
 ROWS = ("plane", "paper")
 SEMANTICS = ("stop_before_contact", "keep_out")
@@ -35,6 +40,10 @@ class SafetyConfig:
     horizon (1 for keep_out suffices; more slices follow the stop more closely).
     With ``rows: plane`` the scenario's ``braking`` must be the controller's measured
     response: the certificate relies on it instead of on ``stopping_time``.
+    ``law``: the speed law, ``occupancy`` (this project's, the default), ``ssm`` (ISO/TS
+    15066 speed and separation monitoring, parameters in ``ssm``), ``zone`` (a stop zone,
+    ``zone``) or ``none`` (full speed whatever the humans do: a reference for comparisons,
+    refused by ``hrc-drake run``).
     """
 
     stopping_time: float = 0.5
@@ -45,6 +54,9 @@ class SafetyConfig:
     rows: str = "plane"
     semantics: str = "stop_before_contact"
     slices: int = 6
+    law: str = "occupancy"
+    ssm: SsmConfig = field(default_factory=SsmConfig)
+    zone: ZoneConfig = field(default_factory=ZoneConfig)
 
     def validate(self, prefix: str = "safety") -> None:
         if not np.isfinite(self.stopping_time) or self.stopping_time <= 0.0:
@@ -66,3 +78,7 @@ class SafetyConfig:
         if not isinstance(self.slices, int) or isinstance(self.slices, bool) or not (
                 1 <= self.slices <= 32):
             raise ValueError(f"{prefix}.slices must be an integer in 1..32, got {self.slices!r}")
+        if self.law not in LAWS:
+            raise ValueError(f"{prefix}.law must be one of {LAWS}, got {self.law!r}")
+        self.ssm.validate(f"{prefix}.ssm")
+        self.zone.validate(f"{prefix}.zone")
