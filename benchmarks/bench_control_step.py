@@ -23,11 +23,11 @@ import time
 
 import numpy as np
 
+from hrc_drake.robot.braking import BrakingConfig, step_override
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
-from hrc_drake.robot.segments import SegmentKinematics, load_segments
-from hrc_drake.robot.braking import BrakingConfig, step_override
 from hrc_drake.robot.path_sweep import PathSweepTable
+from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.safety import SOLVERS, PreparedObstacles, SpeedScalingSolver
 from hrc_drake.safety.certification import MotionCertifier, SlicedObstacles
 from hrc_drake.safety.lp import ClpScalingLp
