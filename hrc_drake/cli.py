@@ -32,6 +32,10 @@ SUBCOMMANDS = {
     ),
 }
 
+REALTIME = ("run", "loopback")
+"""The subcommands that run against the wall clock: one BLAS/OpenMP thread
+(``hrc_drake.realtime.pin_threads``)."""
+
 
 def _overview() -> str:
     lines = ["usage: hrc-drake <command> [options]", "", "commands:"]
@@ -51,6 +55,10 @@ def main(argv=None) -> int:
         print(f"hrc-drake: unknown command {name!r}\n\n{_overview()}", file=sys.stderr)
         return 2
     module_name, summary = SUBCOMMANDS[name]
+    if name in REALTIME:
+        from hrc_drake.realtime import pin_threads
+
+        pin_threads()  # before numpy loads: the BLAS reads its thread count once
     module = importlib.import_module(module_name)
     parser = argparse.ArgumentParser(prog=f"hrc-drake {name}", description=summary)
     module.add_arguments(parser)

@@ -63,7 +63,7 @@ def run_loopback(output: Path, recording=None, settle: float = 3.0) -> dict:
         )
         tracker.daemon = True
         tracker.start()
-        result = run_deployment(config, scenario, StopRequest())
+        result = run_deployment(config, scenario, StopRequest(), log_path=output / "log.csv")
         tracker.join(timeout=5.0)
     write_deployment_outputs(scenario, result, output)
     return dict(result, irc5_log=irc5_log)

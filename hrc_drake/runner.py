@@ -6,6 +6,14 @@ place of the simulated robot, and steps it at wall-clock rate, one control
 period at a time. It logs like the simulation (``log.csv``, the Fig. 9 plots,
 ``summary.json``) and adds the cycle-time statistics and deadline misses.
 
+Real time (``hrc_drake.realtime``): one BLAS/OpenMP thread (set by ``hrc_drake.cli``
+before numpy loads); perception off the control step: the live pose source fits and the
+occupancy predictor predicts in their own threads, handing their newest result over
+through slots that never block (``LiveHumanPoseSource(background=True)``,
+``BackgroundOccupancyPredictor``), and computing between steps (``STEP_GATE``); the
+log streamed to ``log.csv`` as it is sampled; the garbage collector run between steps,
+not inside them.
+
 Fail-safe exits: on SIGINT (or SIGTERM) and on any exception the IRC5 link
 sends 0 before it closes; an exception exits with status 1. What the
 controller does when this process dies without a word is its own watchdog's
@@ -19,6 +27,7 @@ import sys
 import threading
 import time
 import traceback
+from array import array
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,6 +38,12 @@ from pydrake.systems.analysis import Simulator
 from hrc_drake.irc5.client import Irc5ClientConfig
 from hrc_drake.paths import model_file
 from hrc_drake.plots import plot_scaling_distance, plot_tcp_speed
+from hrc_drake.realtime import (
+    STEP_GATE,
+    SWITCH_INTERVAL,
+    collect_garbage,
+    gc_outside_steps,
+)
 from hrc_drake.robot.path import make_path
 from hrc_drake.scenario import Scenario, load_scenario
 from hrc_drake.simulation import summarize
@@ -136,62 +151,97 @@ def run_realtime(simulator: Simulator, period: float, duration: float, stop: Sto
     Step ``k`` computes the Diagram up to ``k * period`` and must be done by
     wall time ``start + k * period``; a step that finishes later is a deadline
     miss (its lateness is logged). The schedule does not slip to catch up: a
-    late runner stays late in its log, where it can be seen.
+    late runner stays late in its log, where it can be seen. Background
+    threads keep out of each step (``STEP_GATE``); the garbage collector runs
+    after a step, before the sleep (``collect_garbage``), not inside one. The
+    statistics take 16 bytes a step.
     """
-    compute, lateness = [], []
+    compute, lateness = array("d"), array("d")
     start = clock()
     k = 0
-    while not stop.is_set() and (duration <= 0.0 or k * period < duration - 1e-9):
-        k += 1
-        begin = clock()
-        simulator.AdvanceTo(k * period)
-        end = clock()
-        compute.append(end - begin)
-        deadline = start + k * period
-        lateness.append(end - deadline)
-        if end < deadline:
-            sleep(deadline - end)
+    with gc_outside_steps():
+        while not stop.is_set() and (duration <= 0.0 or k * period < duration - 1e-9):
+            k += 1
+            with STEP_GATE.stepping():
+                begin = clock()
+                simulator.AdvanceTo(k * period)
+                end = clock()
+            compute.append(end - begin)
+            deadline = start + k * period
+            lateness.append(end - deadline)
+            collect_garbage()
+            now = clock()
+            if now < deadline:
+                sleep(deadline - now)
     return CycleStats(np.array(compute), np.array(lateness), period)
 
 
+def _percentiles(name: str, seconds) -> dict:
+    micro = np.asarray(seconds, dtype=float) * 1e6
+    if micro.size == 0:
+        return {}
+    return {f"{name}_p50_us": round(float(np.percentile(micro, 50)), 1),
+            f"{name}_p99_us": round(float(np.percentile(micro, 99)), 1),
+            f"{name}_max_us": round(float(micro.max()), 1)}
+
+
 def run_deployment(config: DeploymentConfig, scenario: Scenario, stop: StopRequest,
-                   announce=print) -> dict:
+                   announce=print, log_path: Path | None = None) -> dict:
     """Run the cell until ``config.duration`` or ``stop``; returns the summary.
 
-    The IRC5 link and the skeleton receiver are closed on every exit path,
-    the link sending 0 first.
+    ``log_path``: stream the log there as it is sampled (bounded memory; the result's
+    ``log`` is read back from it). The IRC5 link, the perception threads and the
+    skeleton receiver are closed on every exit path, the link sending 0 first.
     """
     path = make_path(scenario.path, "scenario.path")
     pose_source = make_live_pose_source(
-        config.skeleton, scenario.human_model(), scenario.sensor.period
+        config.skeleton, scenario.human_model(), scenario.sensor.period, background=True
     )
-    irc5 = None
+    irc5 = handles = None
+    switch_interval = sys.getswitchinterval()
     try:
         irc5 = Irc5Output(config.irc5, path, config.irc5_period)
         diagram, handles = build_diagram(
-            scenario, hardware=Hardware(pose_source=pose_source, irc5_output=irc5)
+            scenario, hardware=Hardware(pose_source=pose_source, irc5_output=irc5,
+                                        background_perception=True)
         )
+        if log_path is not None:
+            Path(log_path).parent.mkdir(parents=True, exist_ok=True)
+            handles.logger.stream_to(log_path)
         host, port = pose_source.receiver.address
         announce(f"skeleton input: udp://{host}:{port}", flush=True)
         announce(f"IRC5: tcp://{config.irc5.host}:{config.irc5.port}", flush=True)
         simulator = Simulator(diagram)
         simulator.Initialize()
+        sys.setswitchinterval(SWITCH_INTERVAL)
         stats = run_realtime(simulator, scenario.control_period, config.duration, stop)
+        sys.setswitchinterval(switch_interval)
         log = handles.logger.log()
     finally:
+        sys.setswitchinterval(switch_interval)
         if irc5 is not None:
             irc5.close()
+        pose_source.close()
+        if handles is not None:
+            handles.predictor.close()
+            handles.logger.close_stream()
         pose_source.receiver.close()
     summary = summarize(log, scenario.control_period)
     summary.update(stats.as_dict())
+    summary.update(_percentiles("fit", pose_source.compute_times))
+    summary.update(_percentiles("prediction", handles.predictor.compute_times))
     summary["stopped_by"] = stop.reason or "duration"
-    return {"summary": summary, "log": log}
+    return {"summary": summary, "log": log, "log_path": log_path}
 
 
 def write_deployment_outputs(scenario: Scenario, result: dict, output: Path) -> list[Path]:
     output.mkdir(parents=True, exist_ok=True)
     log = result["log"]
-    paths = [write_log_csv(output / "log.csv", log)]
+    csv_path = output / "log.csv"
+    streamed = result.get("log_path")
+    if streamed is None or Path(streamed).resolve() != csv_path.resolve():
+        write_log_csv(csv_path, log)
+    paths = [csv_path]
     if len(log["time"]):
         paths.append(plot_scaling_distance(
             log, output / "fig9_scaling_distance.png", scenario.safety.hysteresis_threshold))
@@ -233,7 +283,7 @@ def main(args: argparse.Namespace) -> int:
         for sig in (signal.SIGINT, signal.SIGTERM)
     }
     try:
-        result = run_deployment(config, scenario, stop)
+        result = run_deployment(config, scenario, stop, log_path=output / "log.csv")
     except Exception:  # noqa: BLE001 - the link has sent 0; say what happened and fail
         traceback.print_exc()
         print("hrc-drake run: stopped by an exception; the override was set to 0",

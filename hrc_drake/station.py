@@ -30,6 +30,7 @@ from hrc_drake.robot.irb140 import add_irb140, make_irb140_plant
 from hrc_drake.robot.path import make_path
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.scenario import Scenario
+from hrc_drake.systems.background_occupancy import BackgroundOccupancyPredictor
 from hrc_drake.systems.controller_response import ControllerResponse
 from hrc_drake.systems.human_pose_source import ScriptedHumanPoseSource
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
@@ -48,11 +49,14 @@ class Hardware:
     humans. ``irc5_output``: a system with a ``speed_scaling`` input and a
     ``tau_sync`` output (``Irc5Output``); it replaces the one the scenario's
     ``irc5`` block would create, and its ``tau_sync`` drives the trajectory
-    source. Either may be ``None`` to keep the simulated part.
+    source. Either may be ``None`` to keep the simulated part. ``background_perception``:
+    predict the occupancy in a worker thread (``BackgroundOccupancyPredictor``), for a
+    diagram run at wall-clock rate.
     """
 
     pose_source: LeafSystem | None = None
     irc5_output: LeafSystem | None = None
+    background_perception: bool = False
 
 
 @dataclass
@@ -116,9 +120,11 @@ def build_diagram(
         human_names = tuple(script.name for script in scenario.humans)
     pose_source.set_name("pose_source")
 
+    predictor_type = (BackgroundOccupancyPredictor if hardware.background_perception
+                      else OccupancyPredictor)
     predictor = builder.AddNamedSystem(
         "occupancy_predictor",
-        OccupancyPredictor(
+        predictor_type(
             model,
             scenario.safety.stopping_time,
             sensor_period,

@@ -2,7 +2,10 @@
 
 import logging
 import math
+import select
+import threading
 import time
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -14,6 +17,7 @@ from hrc_drake.human.calibration import BodyCalibration, CalibratedBody
 from hrc_drake.human.fit import FitError, fit_keypoints
 from hrc_drake.human.model import HumanModel
 from hrc_drake.human.poses import HumanPoses
+from hrc_drake.realtime import STEP_GATE, LatestSlot
 from hrc_drake.tracking.frames import HEARTBEAT_BODY
 from hrc_drake.tracking.udp import ReceiverConfig, SkeletonReceiver
 
@@ -161,6 +165,16 @@ class LiveHumanPoseSource(LeafSystem):
     dimensions and its margin (the fit's largest keypoint error plus the
     calibration's uncertainty), by which the predictor grows its limbs.
 
+    ``background=True`` (the runner's choice) moves the polling and the fits off the
+    control step: a worker thread waits for frames on the receiver, fits them (between
+    control steps: ``hrc_drake.realtime.STEP_GATE``) and publishes the new tracks into a
+    slot that never blocks; the periodic update only takes the newest tracks and forms
+    the poses (the timeout check included) at its own time. The worker maps receive times
+    onto the diagram clock through the newest update's (diagram time, ``clock()``) pair,
+    which is exact when the diagram runs at wall-clock rate, as the mapping above; a
+    worker that stalls or dies stops publishing, its last frame ages and the timeout
+    makes the poses invalid. :meth:`close` stops it.
+
     Outputs: ``rejected_frames`` is the receiver's rejected count plus the
     fits rejected here; ``fit_residual`` the worst residual (m) of the
     tracked bodies' current fits.
@@ -181,6 +195,7 @@ class LiveHumanPoseSource(LeafSystem):
         period: float,
         config: LivePoseConfig | None = None,
         clock: Callable[[], float] = time.monotonic,
+        background: bool = False,
     ):
         super().__init__()
         if not (math.isfinite(period) and period > 0.0):
@@ -190,6 +205,7 @@ class LiveHumanPoseSource(LeafSystem):
         self.receiver = receiver
         self._model = model
         self._clock = clock
+        self._period = float(period)
         self._tracks = self.DeclareAbstractState(AbstractValue.Make(_Tracks()))
         self._poses = self.DeclareAbstractState(AbstractValue.Make(HumanPoses.invalid()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
@@ -200,6 +216,47 @@ class LiveHumanPoseSource(LeafSystem):
         self.DeclareVectorOutputPort(
             "fit_residual", BasicVector(1), self._calc_residual, {self.all_state_ticket()}
         )
+        self._worker = None
+        if background:
+            self._anchor = LatestSlot()  # (diagram time, clock()) of the newest update
+            self._published = LatestSlot()  # the worker's newest tracks
+            self._closed = threading.Event()
+            #: s per worker pass (poll and fits), for the runner's summary
+            self.compute_times = array("d")
+            self._worker = threading.Thread(target=self._work, name="live_poses", daemon=True)
+            self._worker.start()
+
+    def close(self) -> None:
+        """Stop the background worker (if any); the receiver is the caller's to close."""
+        if self._worker is not None:
+            self._closed.set()
+            self._worker.join(timeout=1.0)
+
+    def _wait_for_frames(self) -> None:
+        """Until the receiver has a datagram, or one period passed (for the ageing)."""
+        try:
+            select.select([self.receiver], [], [], self._period)
+        except (TypeError, ValueError, OSError):  # no fileno: a test double, or closed
+            time.sleep(self._period)
+
+    def _work(self) -> None:
+        STEP_GATE.hold_off_steps()
+        tracks = _Tracks()
+        while not self._closed.is_set():
+            self._wait_for_frames()
+            anchor = self._anchor.get()
+            if anchor is None:
+                continue  # no update yet: no diagram time to map onto
+            STEP_GATE.wait_idle()
+            begin = time.perf_counter()
+            now = anchor[0] + (self._clock() - anchor[1])
+            try:
+                tracks = self.step(tracks, self.receiver.poll(), now)
+            except Exception:  # noqa: BLE001 - the update turns a fault into invalid poses
+                tracks = _Tracks(tracks.bodies, tracks.unplaced, tracks.alive,
+                                 tracks.fit_rejected, True)
+            self._published.put(tracks)
+            self.compute_times.append(time.perf_counter() - begin)
 
     def step(self, tracks: _Tracks, frames, now: float) -> _Tracks:
         """The tracks after the frames polled at diagram time ``now`` (a new object)."""
@@ -310,7 +367,11 @@ class LiveHumanPoseSource(LeafSystem):
         tracks = context.get_abstract_state(int(self._tracks)).get_value()
         now = context.get_time()
         try:
-            tracks = self.step(tracks, self.receiver.poll(), now)
+            if self._worker is not None:
+                self._anchor.put((now, self._clock()))
+                tracks = self._published.get() or tracks
+            else:
+                tracks = self.step(tracks, self.receiver.poll(), now)
             poses = self.poses(tracks, now)
         except Exception:  # noqa: BLE001 - a failing receiver or fit must stop the robot
             tracks = _Tracks(
@@ -331,12 +392,15 @@ class LiveHumanPoseSource(LeafSystem):
         output.SetFromVector([max(residuals, default=0.0)])
 
 
-def make_live_pose_source(config: LiveInputConfig, model, period: float) -> LiveHumanPoseSource:
-    """A LiveHumanPoseSource on a new UDP receiver; close it with ``source.receiver.close()``."""
+def make_live_pose_source(config: LiveInputConfig, model, period: float,
+                          background: bool = False) -> LiveHumanPoseSource:
+    """A LiveHumanPoseSource on a new UDP receiver; close it with ``source.close()`` then
+    ``source.receiver.close()``."""
     config.validate()
     receiver = SkeletonReceiver.from_config(config.receiver)
     try:
-        return LiveHumanPoseSource(receiver, model, period, config.poses, clock=receiver.clock)
+        return LiveHumanPoseSource(receiver, model, period, config.poses, clock=receiver.clock,
+                                   background=background)
     except Exception:
         receiver.close()
         raise

@@ -2,7 +2,9 @@
 
 ``RunLogger`` samples its inputs every control period into arrays (Drake's
 ``VectorLogSink`` cannot hold the occupancy or the names of what binds), and
-keeps the predicted occupancy every ``snapshot_period`` for the HTML replay.
+keeps the predicted occupancy every ``snapshot_period`` for the HTML replay; or,
+after ``stream_to(path)`` (the real-time runner), writes each row to ``log.csv`` as it
+is sampled and keeps nothing in memory, so a run of any length uses the same memory.
 ``write_log_csv`` / ``read_log_csv`` store a log as ``log.csv``: enough to
 replay the run against the humans' true bodies without the simulation.
 """
@@ -105,6 +107,23 @@ class RunLogger(LeafSystem):
         self._dof = n
         self.clear()
 
+    def stream_to(self, path: Path) -> Path:
+        """From now on write each row to ``path`` (a ``log.csv``, header first) instead of
+        keeping it; no snapshots are kept. :meth:`log` reads the file back."""
+        self.close_stream()
+        self._stream_path = Path(path)
+        self._stream = self._stream_path.open("w", newline="")
+        self._writer = csv.writer(self._stream)
+        self._writer.writerow(_header(self.human_names, self._dof))
+        return self._stream_path
+
+    def close_stream(self) -> None:
+        """Flush and close the streamed log (idempotent)."""
+        stream = getattr(self, "_stream", None)
+        if stream is not None:
+            stream.close()
+            self._stream = self._writer = None
+
     def clear(self) -> None:
         """Forget what was logged (before re-running a simulation)."""
         self._rows: list[np.ndarray] = []
@@ -126,27 +145,34 @@ class RunLogger(LeafSystem):
         occupancy = self._port("occupancy", context)
         segment, polytope, binding_slice = (
             int(round(x)) for x in self._port("binding", context))
-        self._rows.append(
-            np.array(
-                [
-                    t,
-                    self._port("speed_scaling", context)[0],
-                    self._port("applied_speed_scaling", context)[0],
-                    self._port("min_distance", context)[0],
-                    tcp_speed,
-                    tau,
-                    self._port("cycles", context)[0],
-                    binding_slice,
-                ]
-            )
+        row = np.array(
+            [
+                t,
+                self._port("speed_scaling", context)[0],
+                self._port("applied_speed_scaling", context)[0],
+                self._port("min_distance", context)[0],
+                tcp_speed,
+                tau,
+                self._port("cycles", context)[0],
+                binding_slice,
+            ]
         )
-        self._q.append(q)
-        if self.human_names:
-            self._humans.append(np.array(self._port("true_configurations", context)))
-        self._binding_segment.append(
+        humans = (np.array(self._port("true_configurations", context)) if self.human_names
+                  else np.zeros(0))
+        segment_name = (
             self._kinematics.names[segment] if 0 <= segment < len(self._kinematics.names) else ""
         )
-        self._binding_limb.append(self._polytope_name(occupancy, polytope))
+        limb_name = self._polytope_name(occupancy, polytope)
+        if getattr(self, "_writer", None) is not None:
+            self._writer.writerow(_csv_row(row, segment_name, limb_name,
+                                           np.concatenate((q, humans))))
+            return
+        self._rows.append(row)
+        self._q.append(q)
+        if self.human_names:
+            self._humans.append(humans)
+        self._binding_segment.append(segment_name)
+        self._binding_limb.append(limb_name)
         if t + 1e-9 >= len(self.snapshots) * self._snapshot_period:
             self.snapshots.append((t, occupancy.polytopes if occupancy.valid else ()))
 
@@ -168,7 +194,13 @@ class RunLogger(LeafSystem):
 
     def log(self) -> dict:
         """The log as arrays: the scalar columns, ``q`` (n, 6), ``human_configurations``
-        (n, k, 12), ``binding_segment`` and ``binding_limb`` (n,) strings."""
+        (n, k, 12), ``binding_segment`` and ``binding_limb`` (n,) strings; when streamed,
+        read back from the file (:meth:`stream_to`)."""
+        if getattr(self, "_writer", None) is not None:
+            self._stream.flush()
+            log = read_log_csv(self._stream_path)
+            log["human_names"] = self.human_names
+            return log
         rows = np.array(self._rows).reshape(-1, len(SCALAR_COLUMNS))
         log = {name: rows[:, i] for i, name in enumerate(SCALAR_COLUMNS)}
         log["q"] = np.array(self._q).reshape(len(rows), self._dof)
@@ -189,6 +221,12 @@ def _header(human_names: Sequence[str], dof: int) -> list[str]:
     return header
 
 
+def _csv_row(scalars, binding_segment: str, binding_limb: str, tail) -> list[str]:
+    """One ``log.csv`` row: the scalar columns, the binding names, q and the humans."""
+    return ([f"{x:.9g}" for x in scalars] + [binding_segment, binding_limb]
+            + [f"{x:.9g}" for x in tail])
+
+
 def write_log_csv(path: Path, log: dict) -> Path:
     """Write ``log`` (from ``RunLogger.log``) to ``path``; columns in ``_header`` order."""
     names = log["human_names"]
@@ -200,11 +238,8 @@ def write_log_csv(path: Path, log: dict) -> Path:
         writer = csv.writer(stream)
         writer.writerow(_header(names, log["q"].shape[1]))
         for i in range(count):
-            writer.writerow(
-                [f"{x:.9g}" for x in numeric_head[i]]
-                + [log["binding_segment"][i], log["binding_limb"][i]]
-                + [f"{x:.9g}" for x in numeric_tail[i]]
-            )
+            writer.writerow(_csv_row(numeric_head[i], log["binding_segment"][i],
+                                     log["binding_limb"][i], numeric_tail[i]))
     return path
 
 

@@ -1,0 +1,102 @@
+"""Timing of the whole runner step: perception, occupancy, scaling, IRC5 output, logging.
+
+The deployment Diagram of ``hrc-drake run`` (the shipped loopback cell,
+``models/scenarios/deploy_loopback.yaml``) stepped at wall-clock rate by the runner's own
+loop (``hrc_drake.runner.run_realtime``), against the simulated IRC5 on 127.0.0.1, with
+the recorded worker (``models/recordings/worker_swap.jsonl``) streamed over UDP as
+``hrc-drake loopback`` plays it (heartbeats first, then the recording, looped until the
+run ends). One sample is one ``Simulator.AdvanceTo`` of one control period.
+
+The figures depend on the machine's load: the 1-minute load average is printed before
+and after. Run:
+    .venv/bin/python benchmarks/bench_runner_step.py [--periods 2000]
+"""
+
+from hrc_drake.realtime import pin_threads
+
+pin_threads()  # before numpy loads (hrc_drake.realtime)
+
+import argparse  # noqa: E402
+import inspect  # noqa: E402
+import os  # noqa: E402
+import resource  # noqa: E402
+import socket  # noqa: E402
+import tempfile  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from hrc_drake.irc5.simulated import SimulatedIrc5, SimulatedIrc5Config  # noqa: E402
+from hrc_drake.loopback import RECORDING  # noqa: E402
+from hrc_drake.paths import model_file  # noqa: E402
+from hrc_drake.robot.path import make_path  # noqa: E402
+from hrc_drake.runner import StopRequest, load_deployment, run_deployment  # noqa: E402
+from hrc_drake.tracking.frames import encode_heartbeat  # noqa: E402
+from hrc_drake.tracking.udp import read_recording, stream_recording  # noqa: E402
+
+
+def stream(port: int, lines, stop: threading.Event) -> None:
+    """The tracker: 2 s of heartbeats, then the recording again and again until ``stop``."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sender:
+        for _ in range(60):
+            sender.sendto(encode_heartbeat(time.time()).encode(), ("127.0.0.1", port))
+            time.sleep(1.0 / 30.0)
+    while not stop.is_set():
+        stream_recording(lines, port)
+
+
+def run(periods: int, settle: float = 2.0) -> dict:
+    config, scenario = load_deployment()
+    lines = read_recording(model_file(RECORDING))
+    config.duration = settle + periods * config.control_period
+    controller = SimulatedIrc5Config(port=0, braking=scenario.braking,
+                                     duration=config.duration + 30.0)
+    done = threading.Event()
+    with tempfile.TemporaryDirectory() as folder, SimulatedIrc5(
+        make_path(scenario.path), controller, log_path=Path(folder) / "irc5.csv"
+    ) as irc5:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            probe.bind(("127.0.0.1", 0))
+            config.skeleton.receiver.port = probe.getsockname()[1]
+        config.irc5.port = irc5.port
+        tracker = threading.Timer(settle, stream, args=(config.skeleton.receiver.port, lines,
+                                                        done))
+        tracker.daemon = True
+        tracker.start()
+        options = {}
+        if "log_path" in inspect.signature(run_deployment).parameters:
+            options["log_path"] = Path(folder) / "log.csv"  # streamed, as `hrc-drake run` does
+        try:
+            result = run_deployment(config, scenario, StopRequest(), announce=lambda *a, **k: 0,
+                                    **options)
+        finally:
+            done.set()
+            tracker.join(timeout=1.0)
+        return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--periods", type=int, default=2000)
+    args = parser.parse_args()
+    load_before = os.getloadavg()[0]
+    result = run(args.periods)
+    load_after = os.getloadavg()[0]
+    s = result["summary"]
+    print(f"load average (1 min): {load_before:.2f} before, {load_after:.2f} after; "
+          f"BLAS threads {os.environ.get('OPENBLAS_NUM_THREADS')}")
+    print(f"runner step over {s['cycles']} periods of {s['period_us'] / 1e3:.0f} ms: "
+          f"p50 {s['compute_p50_us'] / 1e3:.2f} ms, p99 {s['compute_p99_us'] / 1e3:.2f} ms, "
+          f"max {s['compute_max_us'] / 1e3:.2f} ms; {s['deadline_misses']} deadline misses "
+          f"(worst {s['worst_lateness_ms']} ms late)")
+    for name in ("fit", "prediction"):
+        if f"{name}_p50_us" in s:
+            print(f"  {name} (background thread): p50 {s[f'{name}_p50_us'] / 1e3:.2f} ms, "
+                  f"p99 {s[f'{name}_p99_us'] / 1e3:.2f} ms, max {s[f'{name}_max_us'] / 1e3:.2f} ms")
+    print(f"  robot stopped {s['time_stopped']:.1f} s of {s['duration']:.1f} s")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"peak resident memory {peak:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()

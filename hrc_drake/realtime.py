@@ -1,0 +1,148 @@
+"""Process settings for a real-time loop: one BLAS/OpenMP thread, and no GC in the step.
+
+Why one thread: the control step's linear algebra is small (6-joint Jacobians, a few
+hundred vertices); with numpy's default BLAS threads each call wakes a thread pool that
+competes for the 2 cores with the receiver, the IRC5 link and the perception thread. On
+this machine that made the runner's control period p99 47-49 ms against 10-11 ms with
+one thread (issue 15). The BLAS and OpenMP libraries read these variables once, when
+they load, so :func:`pin_threads` must run before numpy is first imported: the
+``hrc-drake run`` and ``hrc-drake loopback`` entries call it first thing
+(``hrc_drake.cli``). In a notebook or a script, call it in the first cell, before any
+``import numpy`` (or set the variables in the shell: ``OPENBLAS_NUM_THREADS=1
+OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 jupyter notebook``). ``hrc-drake simulate`` does not
+need it (it does not run against the wall clock) but is not hurt by it either.
+"""
+
+import gc
+import os
+import sys
+import threading
+from contextlib import contextmanager
+
+THREAD_VARIABLES = (
+    "OPENBLAS_NUM_THREADS",
+    "OMP_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "NUMEXPR_NUM_THREADS",
+    "VECLIB_MAXIMUM_THREADS",
+    "NUMBA_NUM_THREADS",
+)
+
+
+def pin_threads(count: int = 1) -> bool:
+    """Set the BLAS/OpenMP/numba thread counts to ``count`` where the caller did not.
+
+    Returns False (and changes nothing) when numpy is already imported: its BLAS has
+    read its setting by then, so the caller must set the variables earlier.
+    """
+    if "numpy" in sys.modules:
+        return False
+    for name in THREAD_VARIABLES:
+        os.environ.setdefault(name, str(count))
+    return True
+
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__))
+
+
+class StepGate:
+    """Tells background threads when the control step runs, so they keep out of it.
+
+    Python threads share one interpreter lock: a perception thread computing while the
+    control step runs takes the lock from it every switch interval, and if the OS
+    deschedules that thread while it holds the lock (a shared 2-core machine), the step
+    waits for it. Measured with the thread merely waiting between chunks of work: step
+    p99 27 ms. So a background thread calls :meth:`hold_off_steps` once, first thing:
+    from then on, whenever it enters a function of this package (or this package's code
+    calls into numpy, a C call) while a step runs, it waits, releasing the lock, until
+    the step is over. It only ever waits in this package's own frames, never inside the
+    standard library or a library holding a lock of its own (e.g. ``logging``'s), so it
+    cannot block the step on a lock; ``LatestSlot`` takes none. The runner marks each
+    step with :meth:`stepping`. Outside a runner the gate is always open.
+    """
+
+    def __init__(self):
+        self._idle = threading.Event()
+        self._idle.set()
+        self.closed = False
+
+    @contextmanager
+    def stepping(self):
+        self.closed = True
+        self._idle.clear()
+        try:
+            yield
+        finally:
+            self.closed = False
+            self._idle.set()
+
+    def wait_idle(self, timeout: float | None = None) -> bool:
+        return self._idle.wait(timeout)
+
+    def hold_off_steps(self) -> None:
+        """Make the calling thread wait at its next call into this package during a step."""
+        idle, package = self._idle, _PACKAGE
+
+        def wait_for_step(frame, event, arg):
+            if self.closed and frame.f_code.co_filename.startswith(package):
+                idle.wait()
+
+        sys.setprofile(wait_for_step)
+
+
+STEP_GATE = StepGate()
+"""The process's gate: the runner's loop closes it during each step."""
+
+SWITCH_INTERVAL = 5e-4
+"""s: how long the interpreter lets a thread hold its lock while another waits (Python's
+default is 5 ms). The runner sets it so that a control step woken from its sleep gets the
+lock from a perception thread within 0.5 ms, not 5 ms."""
+
+
+class LatestSlot:
+    """The newest value one thread published for another; older values are dropped.
+
+    ``put`` and ``get`` never wait: each is one attribute store or load, atomic under
+    the interpreter lock, so no lock is needed (and none can be held by a thread that
+    :meth:`StepGate.hold_off_steps` makes wait). Publish immutable values (or values
+    the publisher no longer changes).
+    """
+
+    def __init__(self, value=None):
+        self._value = value
+
+    def put(self, value) -> None:
+        self._value = value
+
+    def get(self):
+        return self._value
+
+
+@contextmanager
+def gc_outside_steps():
+    """Within: no automatic garbage collection; the runner calls :func:`collect_garbage`
+    between steps, in the slack before the next deadline.
+
+    Python's collector otherwise runs whenever allocations pass a threshold, i.e. at a
+    random point inside a control step; a full collection of the runner's heap takes
+    milliseconds. Reference counting still frees everything that is not in a cycle.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def collect_garbage() -> None:
+    """One collection, of the generation Python's own schedule would collect now (its
+    thresholds, ``gc.get_threshold``); none when too few objects were made."""
+    count, threshold = gc.get_count(), gc.get_threshold()
+    if count[0] < threshold[0]:
+        return
+    generation = 0
+    if count[1] >= threshold[1]:
+        generation = 2 if count[2] >= threshold[2] else 1
+    gc.collect(generation)

@@ -1,0 +1,129 @@
+"""The occupancy predicted in a background thread, off the control step's critical path."""
+
+import threading
+import time
+from array import array
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from hrc_drake.human.polytope import Occupancy
+from hrc_drake.human.poses import HumanPoses
+from hrc_drake.realtime import STEP_GATE, LatestSlot
+from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
+
+
+class BackgroundOccupancyPredictor(LeafSystem):
+    """``OccupancyPredictor``'s ports and contract, the prediction run in its own thread.
+
+    Every ``period`` the update hands the newest ``human_poses`` and the clock time ``r``
+    to a worker thread (a :class:`~hrc_drake.realtime.LatestSlot`: nothing waits) and
+    takes the newest prediction the worker has finished into state. The worker predicts
+    as an ``OccupancyPredictor`` with period ``period + max_lag`` would at ``r``: each
+    human's occupancy over ``stopping_time + (r - times[i]) + period + max_lag``, slice
+    times absolute (``r + (stopping_time + period + max_lag) k / K``). The update uses a
+    prediction requested at ``r`` only while ``t - r <= max_lag``; it then covers
+    ``[t, t + period + stopping_time]`` like a prediction made in the step at ``t``
+    would, so it is sound, larger by what the humans can move in ``max_lag``. An older
+    one (the worker fell behind, or died) gives ``Occupancy.invalid()``: the robot stops.
+
+    Timing: a request made at ``r`` is picked up at the next update (``r + period``) if
+    the worker finished within a period, so ``max_lag`` must be at least ``period``; the
+    default ``2 * period`` lets one prediction spill over into the next period. The
+    worker waits for the control step to finish (``hrc_drake.realtime.STEP_GATE``) before
+    each prediction, so it computes in the slack between steps.
+
+    Run the diagram at wall-clock rate (the runner does): the worker is not part of the
+    simulated time. Initialization predicts in the calling thread. :meth:`close` stops
+    the worker (also at interpreter exit: it is a daemon).
+
+    .. pydrake_system::
+
+        name: BackgroundOccupancyPredictor
+        input_ports:
+        - human_poses
+        output_ports:
+        - occupancy
+        - horizon
+    """
+
+    def __init__(self, model, stopping_time: float, period: float, base_model: str = "unicycle",
+                 settings=None, future_tolerance: float = 1e-3, slices: int = 1,
+                 max_lag: float | None = None):
+        super().__init__()
+        max_lag = 2.0 * period if max_lag is None else float(max_lag)
+        if not (np.isfinite(max_lag) and max_lag >= period > 0.0):
+            raise ValueError(f"max_lag must be >= period ({period!r}), got {max_lag!r}")
+        self.max_lag = max_lag
+        self._predictor = OccupancyPredictor(model, stopping_time, period + max_lag, base_model,
+                                             settings, future_tolerance, slices)
+        self._requests = LatestSlot()
+        self._results = LatestSlot()  # (occupancy, request time)
+        self._wake = threading.Event()
+        self._closed = threading.Event()
+        #: s per prediction, for the runner's summary (8 bytes a prediction)
+        self.compute_times = array("d")
+        self._poses = self.DeclareAbstractInputPort(
+            "human_poses", AbstractValue.Make(HumanPoses())
+        )
+        self._occupancy = self.DeclareAbstractState(AbstractValue.Make(Occupancy.invalid()))
+        self._horizon = self.DeclareDiscreteState(1)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("occupancy", self._occupancy)
+        self.DeclareVectorOutputPort(
+            "horizon", BasicVector(1), self._calc_horizon, {self.xd_ticket()}
+        )
+        self._thread = threading.Thread(target=self._work, name="occupancy", daemon=True)
+        self._thread.start()
+
+    def close(self) -> None:
+        self._closed.set()
+        self._wake.set()
+        self._thread.join(timeout=1.0)
+
+    def _work(self) -> None:
+        STEP_GATE.hold_off_steps()
+        while not self._closed.is_set():
+            self._wake.wait()
+            self._wake.clear()
+            request = self._requests.get()
+            if request is None or self._closed.is_set():
+                continue
+            STEP_GATE.wait_idle()
+            poses, now = request
+            begin = time.perf_counter()
+            occupancy = self._predictor.predict(poses, now)  # fail safe: invalid on errors
+            self.compute_times.append(time.perf_counter() - begin)
+            self._results.put((occupancy, now))
+
+    def _poses_now(self, context) -> HumanPoses:
+        try:
+            return self._poses.Eval(context)
+        except Exception:  # noqa: BLE001 - e.g. an unconnected input: fail safe
+            return HumanPoses.invalid()
+
+    def _store(self, state, occupancy: Occupancy) -> None:
+        state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)
+        state.get_mutable_discrete_state(self._horizon).SetFromVector([occupancy.horizon])
+
+    def _initialize(self, context, state):
+        now = context.get_time()
+        occupancy = self._predictor.predict(self._poses_now(context), now)
+        self._results.put((occupancy, now))
+        self._store(state, occupancy)
+
+    def _update(self, context, state):
+        now = context.get_time()
+        self._requests.put((self._poses_now(context), now))
+        self._wake.set()
+        result = self._results.get()
+        if result is None or not 0.0 <= now - result[1] <= self.max_lag + 1e-9:
+            occupancy = Occupancy.invalid()  # the worker is behind: stop
+        else:
+            occupancy = result[0]
+        self._store(state, occupancy)
+
+    def _calc_horizon(self, context, output):
+        output.SetFromVector(context.get_discrete_state(self._horizon).get_value())
