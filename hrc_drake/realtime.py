@@ -120,18 +120,26 @@ class LatestSlot:
 
 @contextmanager
 def gc_outside_steps():
-    """Within: no automatic garbage collection; the runner calls :func:`collect_garbage`
-    between steps, in the slack before the next deadline.
+    """Within: no automatic garbage collection, and what exists on entry frozen; the
+    runner calls :func:`collect_garbage` between steps, in the slack before the next
+    deadline.
 
     Python's collector otherwise runs whenever allocations pass a threshold, i.e. at a
-    random point inside a control step; a full collection of the runner's heap takes
-    milliseconds. Reference counting still frees everything that is not in a cycle.
+    random point inside a control step (or in a perception thread, holding the
+    interpreter lock). Measured on the loopback runner (1000 periods): young collections
+    up to 8 ms, and a full one of the whole heap (Drake, numba, the path tables) 88-211
+    ms, which no slack can absorb. So on entry one full collection, then ``gc.freeze``:
+    the heap built so far is never scanned again, and a full collection later scans only
+    what the run made since. Reference counting still frees everything not in a cycle.
     """
     enabled = gc.isenabled()
     gc.disable()
+    gc.collect()
+    gc.freeze()
     try:
         yield
     finally:
+        gc.unfreeze()
         if enabled:
             gc.enable()
 
