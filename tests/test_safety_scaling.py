@@ -19,6 +19,9 @@ from hrc_drake.safety import (
 from hrc_drake.safety.constraints import constraint_matrix, right_hand_side
 from hrc_drake.safety.scaling import distance_lower_bounds
 
+pytest.importorskip("coal")
+from coal_reference import AGREE, coal_distance  # noqa: E402
+
 TS = 0.5
 
 
@@ -39,12 +42,13 @@ def random_polytopes(rng, count=3, spread=0.6):
 
 
 def brute_force(r_a, r_b, J_a, J_b, clearance, qdot, polytopes, Ts=TS):
-    """delta from every vertex row of eq. (11) and the exact distance of every pair."""
+    """delta from every vertex row of eq. (11) and the exact distance of every pair, the
+    distance from coal (``coal_reference``), independent of our GJK."""
     delta, free = 1.0, np.inf
     for vertices in polytopes:
         rows = Ts * constraint_matrix(r_a, r_b, J_a, J_b, vertices) @ qdot  # (m, k, 2)
         for i in range(len(r_a)):
-            dist = segment_polytope_distance(r_a[i], r_b[i], vertices)
+            dist = coal_distance(r_a[i], r_b[i], vertices)
             free = min(free, dist - clearance[i])
             d = right_hand_side(dist, clearance[i])
             positive = rows[i][rows[i] > 0]
@@ -66,8 +70,9 @@ def test_matches_brute_force(solver, seed):
     expected_delta, expected_free = brute_force(*robot, polytopes)
     result = speed_scaling(*robot, PreparedObstacles(polytopes), TS, solver=solver)
     assert result.status == "ok"
-    assert result.delta == pytest.approx(expected_delta, abs=1e-9)
-    assert result.min_distance == pytest.approx(expected_free, abs=1e-9)
+    # coal's distance is exact to AGREE: delta = d / row moves by AGREE / row with it.
+    assert result.delta == pytest.approx(expected_delta, rel=1e-5, abs=AGREE)
+    assert result.min_distance == pytest.approx(expected_free, abs=AGREE)
     assert (result.binding is None) == (result.delta >= 1.0)
 
 
