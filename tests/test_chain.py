@@ -1,5 +1,7 @@
 """The kinematic tree compiled into numpy against the MultibodyPlant it was read from."""
 
+import logging
+
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform
@@ -133,12 +135,15 @@ def test_other_joints_and_other_instances_are_refused():
     check_against_plant(plant, tracked_points(plant, arm))  # the whole plant's q: fine
 
 
-def test_segment_kinematics_uses_the_chain_and_keeps_the_plant_path():
-    compiled = SegmentKinematics(make_irb140_plant(), load_segments())
-    assert compiled.compiled
+def test_segment_kinematics_uses_the_chain_and_keeps_the_plant_path(caplog):
+    with caplog.at_level(logging.WARNING, logger="hrc_drake.robot"):
+        compiled = SegmentKinematics(make_irb140_plant(), load_segments())
+    assert compiled.compiled and not caplog.records
     plant, instance = planar_mount()
-    fallback = SegmentKinematics(plant, load_segments(), model_instance=instance)
+    with caplog.at_level(logging.WARNING, logger="hrc_drake.robot"):
+        fallback = SegmentKinematics(plant, load_segments(), model_instance=instance)
     assert not fallback.compiled and fallback.num_positions == 9
+    assert "cannot read this plant" in caplog.text
     rng = np.random.default_rng(2)
     for _ in range(5):
         q = rng.uniform(-np.pi, np.pi, 6)
@@ -151,7 +156,7 @@ def test_segment_kinematics_uses_the_chain_and_keeps_the_plant_path():
                                    compiled.tcp_jacobian(q), rtol=0, atol=1e-12)
 
 
-def test_a_chain_that_disagrees_with_the_plant_is_not_used(monkeypatch):
+def test_a_chain_that_disagrees_with_the_plant_is_not_used(monkeypatch, caplog):
     evaluate = chain_module.KinematicChain.evaluate
 
     def off_by_a_micrometre(self, q):
@@ -159,5 +164,7 @@ def test_a_chain_that_disagrees_with_the_plant_is_not_used(monkeypatch):
         return positions + 1e-6, jacobians
 
     monkeypatch.setattr(chain_module.KinematicChain, "evaluate", off_by_a_micrometre)
-    kinematics = SegmentKinematics(make_irb140_plant(), load_segments())
+    with caplog.at_level(logging.WARNING, logger="hrc_drake.robot"):
+        kinematics = SegmentKinematics(make_irb140_plant(), load_segments())
     assert not kinematics.compiled
+    assert "disagrees with the plant" in caplog.text and "1e-06 m" in caplog.text

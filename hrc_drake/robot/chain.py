@@ -10,7 +10,28 @@ product for all points and axes, one for all Jacobian columns ``axis_k x (p - or
 
 Only revolute, prismatic and weld joints are read; `compile_chain` refuses anything else
 (`UnsupportedJoint`), and the caller then keeps pydrake's path. The plant stays the source
-of truth: `SegmentKinematics` checks a compiled chain against it before using it.
+of truth: `SegmentKinematics` checks a compiled chain against it before using it, and
+logs a warning (logger ``hrc_drake.robot``) when it falls back to the plant.
+
+Reading the code, for a newcomer:
+
+- `compile_chain` walks the plant once. Welds are folded into the fixed poses around them,
+  so the chain is a list of *moving* joints only, parents before children. Each joint
+  ``k`` keeps ``pre`` (4x4: its fixed frame F on the parent, in the parent joint's moving
+  frame M, welds included), its unit ``axis`` (in F = M at q = 0), and which ``q`` entry
+  and Jacobian column it drives. Each tracked point keeps the joint it rides on
+  (``attach``, -1 for the world) and its position in that joint's moving frame.
+- `KinematicChain.__init__` turns that into index arrays, so that `evaluate` is a fixed
+  sequence of whole-array numpy products with no Python loop over points: the only loop is
+  over the joints (six for the IRB 140), one 4x4 product each, to chain the poses.
+- ``world = poses @ local`` is the one big product: its rows are the 4 rows of every
+  joint's world pose (and the world's, last), its columns the tracked points, the joint
+  origins, axes and negated axes, and a zero column. Everything `evaluate` returns is read
+  out of it by precomputed flat indices (``take``): that is what ``flat(block, component,
+  column)`` builds.
+- Jacobian column ``k`` of a point ``p`` is ``w_k x (p - o_k)`` (``w_k``, ``o_k``: joint
+  k's world axis and origin) when joint ``k`` is upstream of ``p``, else zero (the
+  ``_upstream`` mask); it is computed as ``[w_k]x p - [w_k]x o_k`` for all points at once.
 """
 
 from __future__ import annotations
@@ -71,6 +92,8 @@ class KinematicChain:
             basis[1 + count + k, k] = -(pre @ turn2).ravel()
             basis[1 + 2 * count + k, k] = (pre @ slide).ravel()
         self._basis = basis.reshape(1 + 3 * count, 16 * count)
+        # Preallocated work arrays, written in place by `evaluate` (hence not thread-safe):
+        # each joint's motion X_FM(q_k), and each joint's world pose.
         self._motion = np.zeros((count, 4, 4))
         self._poses = np.zeros((count + 1, 4, 4))  # the last one is the world's
         self._poses[count] = np.eye(4)
@@ -112,6 +135,7 @@ class KinematicChain:
                        flat(joint_rows[:, None], component, np.where(
                            revolute[:, None], width - 1, points + count + joint_rows[:, None])
                             ).reshape(-1, 1))
+        # upstream[k, p] = 1 when joint k moves point p: walk up from the point's joint.
         upstream = np.zeros((count, points))
         for p, k in enumerate(attach.tolist()):
             while 0 <= k < count:
@@ -119,6 +143,8 @@ class KinematicChain:
                 k = joints[k]["parent"]
         self._upstream = np.repeat(upstream, 3, axis=0)  # (3 count, N)
         self._shape = (count, 3, points)
+        # Where each joint's column goes in the returned Jacobian (None: in order, 0..n-1;
+        # otherwise a model instance's columns, scattered into a zero Jacobian).
         columns = np.array([joint["column"] for joint in joints], dtype=np.int64)
         self._columns = None if np.array_equal(columns, np.arange(num_columns)) else columns
 

@@ -9,6 +9,7 @@ checked against the plant when built), or, for a tree the compiled chain does no
 with the MultibodyPlant itself: one positions call and one Jacobian call per body.
 """
 
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +24,7 @@ from hrc_drake.robot.chain import UnsupportedJoint, compile_chain
 from hrc_drake.robot.irb140 import TCP_FRAME
 
 SEGMENTS_FILE = "irb140/segments.yaml"
+LOG = logging.getLogger("hrc_drake.robot")
 
 
 @dataclass
@@ -148,16 +150,27 @@ class SegmentKinematics:
                   + [(self._frame(s.frame), s.b) for s in segments] + [(self._tcp, [0, 0, 0])])
         try:
             chain = compile_chain(self._plant, points, self._instance)
-        except UnsupportedJoint:
+        except UnsupportedJoint as error:
+            LOG.warning("segment kinematics: the compiled chain cannot read this plant (%s); "
+                        "using the plant's own (slower) kinematics", error)
             return None
+        # The plant is the truth: the chain is used only if it reproduces the plant's
+        # points and Jacobians at the zero and three random configurations.
         rng = np.random.default_rng(0)
         for q in [np.zeros(self.num_positions), *rng.uniform(-3, 3, (3, self.num_positions))]:
             positions, jacobian = chain.evaluate(q)
             r_a, r_b, J_a, J_b = self._evaluate_plant(q)
             tcp = (self._tcp_position_plant(q), self._tcp_jacobian_plant(q))
             expected = (np.vstack([r_a, r_b, tcp[0]]), np.concatenate([J_a, J_b, tcp[1][None]]))
-            if not (np.allclose(positions, expected[0], rtol=0.0, atol=1e-9)
-                    and np.allclose(jacobian, expected[1], rtol=0.0, atol=1e-9)):
+            position_error = float(np.abs(positions - expected[0]).max())
+            jacobian_error = float(np.abs(jacobian - expected[1]).max())
+            if not (position_error <= 1e-9 and jacobian_error <= 1e-9):
+                LOG.warning(
+                    "segment kinematics: the compiled chain disagrees with the plant at q = %s "
+                    "(positions off by %.3g m, Jacobians by %.3g; tolerance 1e-9): a bug in "
+                    "hrc_drake.robot.chain or a joint it misreads; using the plant's own "
+                    "(slower) kinematics", np.round(q, 3).tolist(), position_error,
+                    jacobian_error)
                 return None
         return chain
 
