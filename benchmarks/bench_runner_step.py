@@ -45,6 +45,18 @@ def stream(port: int, lines, stop: threading.Event) -> None:
         stream_recording(lines, port)
 
 
+_STATS = []
+
+
+def _recording_run_realtime(real):
+    """``run_realtime`` that also keeps its statistics (the times of the late steps)."""
+    def run_realtime(*args, **kwargs):
+        stats = real(*args, **kwargs)
+        _STATS.append(stats)
+        return stats
+    return run_realtime
+
+
 def run(periods: int, settle: float = 2.0) -> dict:
     config, scenario = load_deployment()
     lines = read_recording(model_file(RECORDING))
@@ -79,6 +91,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--periods", type=int, default=2000)
     args = parser.parse_args()
+    import hrc_drake.runner as runner
+
+    runner.run_realtime = _recording_run_realtime(runner.run_realtime)
     load_before = os.getloadavg()[0]
     result = run(args.periods)
     load_after = os.getloadavg()[0]
@@ -89,6 +104,12 @@ def main() -> None:
           f"p50 {s['compute_p50_us'] / 1e3:.2f} ms, p99 {s['compute_p99_us'] / 1e3:.2f} ms, "
           f"max {s['compute_max_us'] / 1e3:.2f} ms; {s['deadline_misses']} deadline misses "
           f"(worst {s['worst_lateness_ms']} ms late)")
+    if _STATS:
+        stats = _STATS[-1]
+        late = (stats.lateness > 0.0).nonzero()[0]
+        print("  late steps at t = " + ", ".join(
+            f"{(k + 1) * stats.period:.2f} s ({stats.lateness[k] * 1e3:.1f} ms late, "
+            f"step {stats.compute[k] * 1e3:.1f} ms)" for k in late[:12]))
     for name in ("fit", "prediction"):
         if f"{name}_p50_us" in s:
             print(f"  {name} (background thread): p50 {s[f'{name}_p50_us'] / 1e3:.2f} ms, "

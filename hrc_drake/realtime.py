@@ -14,9 +14,11 @@ need it (it does not run against the wall clock) but is not hurt by it either.
 """
 
 import gc
+import math
 import os
 import sys
 import threading
+import time
 from contextlib import contextmanager
 
 THREAD_VARIABLES = (
@@ -51,20 +53,27 @@ class StepGate:
     Python threads share one interpreter lock: a perception thread computing while the
     control step runs takes the lock from it every switch interval, and if the OS
     deschedules that thread while it holds the lock (a shared 2-core machine), the step
-    waits for it. Measured with the thread merely waiting between chunks of work: step
-    p99 27 ms. So a background thread calls :meth:`hold_off_steps` once, first thing:
-    from then on, whenever it enters a function of this package (or this package's code
-    calls into numpy, a C call) while a step runs, it waits, releasing the lock, until
-    the step is over. It only ever waits in this package's own frames, never inside the
-    standard library or a library holding a lock of its own (e.g. ``logging``'s), so it
-    cannot block the step on a lock; ``LatestSlot`` takes none. The runner marks each
-    step with :meth:`stepping`. Outside a runner the gate is always open.
+    waits for it. Measured with the threads merely waiting for the step to end before each
+    chunk of work: step p99 27 ms. So a background thread calls :meth:`hold_off_steps`
+    once, first thing: from then on, whenever it enters a function of this package (or
+    this package's code calls a C function) while a step runs or less than ``guard``
+    seconds before the next one is due, it waits, not holding the lock, until that step
+    is over. It only ever waits in this package's own frames, never inside the standard
+    library or a library holding a lock of its own (``logging``'s, an import lock), so it
+    cannot block the step on a lock; ``LatestSlot`` takes none. The runner marks each step
+    with :meth:`stepping` and announces the next with :meth:`next_step_at`. Outside a
+    runner the gate is always open.
     """
 
-    def __init__(self):
+    def __init__(self, guard: float = 2e-3, clock=time.perf_counter):
         self._idle = threading.Event()
         self._idle.set()
+        self._ended = threading.Condition()
+        self._steps = 0  # steps ended
         self.closed = False
+        self.guard = guard
+        self._clock = clock
+        self._next = math.inf  # clock time the next step is due
 
     @contextmanager
     def stepping(self):
@@ -74,18 +83,35 @@ class StepGate:
             yield
         finally:
             self.closed = False
+            self._next = math.inf
+            with self._ended:
+                self._steps += 1
+                self._ended.notify_all()
             self._idle.set()
+
+    def next_step_at(self, when: float) -> None:
+        """The next step is due at clock time ``when`` (the runner, after each step)."""
+        self._next = when
 
     def wait_idle(self, timeout: float | None = None) -> bool:
         return self._idle.wait(timeout)
 
+    def _wait_past_next_step(self) -> None:
+        steps = self._steps
+        with self._ended:
+            while self._steps == steps and (self.closed or self._clock() >= self._next
+                                            - self.guard):
+                self._ended.wait(0.05)
+
     def hold_off_steps(self) -> None:
-        """Make the calling thread wait at its next call into this package during a step."""
-        idle, package = self._idle, _PACKAGE
+        """Make the calling thread wait at its next call into this package during a step,
+        or just before one."""
+        clock, package = self._clock, _PACKAGE
 
         def wait_for_step(frame, event, arg):
-            if self.closed and frame.f_code.co_filename.startswith(package):
-                idle.wait()
+            if ((self.closed or clock() >= self._next - self.guard)
+                    and frame.f_code.co_filename.startswith(package)):
+                self._wait_past_next_step()
 
         sys.setprofile(wait_for_step)
 

@@ -22,6 +22,7 @@ job (``hrc_drake/irc5/rapid``).
 
 import argparse
 import json
+import math
 import signal
 import sys
 import threading
@@ -157,22 +158,27 @@ def run_realtime(simulator: Simulator, period: float, duration: float, stop: Sto
     statistics take 16 bytes a step.
     """
     compute, lateness = array("d"), array("d")
-    start = clock()
     k = 0
-    with gc_outside_steps():
-        while not stop.is_set() and (duration <= 0.0 or k * period < duration - 1e-9):
-            k += 1
-            with STEP_GATE.stepping():
-                begin = clock()
-                simulator.AdvanceTo(k * period)
-                end = clock()
-            compute.append(end - begin)
-            deadline = start + k * period
-            lateness.append(end - deadline)
-            collect_garbage()
-            now = clock()
-            if now < deadline:
-                sleep(deadline - now)
+    with gc_outside_steps():  # first: its one full collection takes ~0.1 s
+        start = clock()
+        try:
+            while not stop.is_set() and (duration <= 0.0 or k * period < duration - 1e-9):
+                k += 1
+                with STEP_GATE.stepping():
+                    begin = clock()
+                    simulator.AdvanceTo(k * period)
+                    end = clock()
+                compute.append(end - begin)
+                deadline = start + k * period
+                lateness.append(end - deadline)
+                if clock is time.perf_counter:  # the gate's clock (not a test's)
+                    STEP_GATE.next_step_at(deadline)  # when step k + 1 begins
+                collect_garbage()
+                now = clock()
+                if now < deadline:
+                    sleep(deadline - now)
+        finally:
+            STEP_GATE.next_step_at(math.inf)  # no step due: background threads run freely
     return CycleStats(np.array(compute), np.array(lateness), period)
 
 
