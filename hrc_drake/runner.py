@@ -236,6 +236,7 @@ def run_deployment(config: DeploymentConfig, scenario: Scenario, stop: StopReque
     summary.update(stats.as_dict())
     summary.update(_percentiles("fit", pose_source.compute_times))
     summary.update(_percentiles("prediction", handles.predictor.compute_times))
+    summary["late_predictions"] = handles.predictor.late_updates
     summary["stopped_by"] = stop.reason or "duration"
     return {"summary": summary, "log": log, "log_path": log_path}
 

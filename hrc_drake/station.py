@@ -120,8 +120,10 @@ def build_diagram(
         human_names = tuple(script.name for script in scenario.humans)
     pose_source.set_name("pose_source")
 
-    predictor_type = (BackgroundOccupancyPredictor if hardware.background_perception
-                      else OccupancyPredictor)
+    predictor_type, background = OccupancyPredictor, {}
+    if hardware.background_perception:  # a late prediction is sound under the certificate
+        predictor_type = BackgroundOccupancyPredictor
+        background = {"keep_late": scenario.safety.rows == "plane"}
     predictor = builder.AddNamedSystem(
         "occupancy_predictor",
         predictor_type(
@@ -130,6 +132,7 @@ def build_diagram(
             sensor_period,
             scenario.human.base_model,
             slices=scenario.safety.slices if scenario.safety.rows == "plane" else 1,
+            **background,
         ),
     )
     builder.Connect(pose_source.GetOutputPort("human_poses"), predictor.GetInputPort("human_poses"))

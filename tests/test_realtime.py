@@ -193,3 +193,18 @@ def test_background_pose_source_fits_off_the_step_and_times_out_when_frames_stop
         assert not source.GetOutputPort("human_poses").Eval(context).valid
     finally:
         source.close()
+
+
+def test_a_late_prediction_is_kept_for_the_certificate_when_asked():
+    system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD, keep_late=True)
+    poses = HumanPoses(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    system.get_input_port(0).FixValue(context, poses)
+    simulator.Initialize()
+    first = system.GetOutputPort("occupancy").Eval(context)
+    system.close()
+    simulator.AdvanceTo(6 * PERIOD)  # 5 periods late: kept, its slice times unchanged
+    late = system.GetOutputPort("occupancy").Eval(context)
+    assert late.valid and system.late_updates > 0
+    assert [s.time for s in late.slices] == [s.time for s in first.slices]

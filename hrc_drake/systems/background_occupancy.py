@@ -26,7 +26,14 @@ class BackgroundOccupancyPredictor(LeafSystem):
     prediction requested at ``r`` only while ``t - r <= max_lag``; it then covers
     ``[t, t + period + stopping_time]`` like a prediction made in the step at ``t``
     would, so it is sound, larger by what the humans can move in ``max_lag``. An older
-    one (the worker fell behind, or died) gives ``Occupancy.invalid()``: the robot stops.
+    one (the worker fell behind, or died) gives ``Occupancy.invalid()``, which stops the
+    robot at once; or, with ``keep_late`` (for the certified speed law, ``rows: plane``),
+    it is kept: the certificate reads its absolute slice times and requires the robot at
+    rest by the last, so a late prediction is still sound, the motion only more cautious
+    as it ages (a worker that died brings the robot to rest by then), instead of a stop
+    and restart at each late prediction (measured on loopback with the prediction still
+    ~15 ms: 31-34 such stops in 26 s). With the paper's rows (a horizon relative to the
+    step) a late prediction is not sound: keep ``keep_late`` False there.
 
     Timing: a request made at ``r`` is picked up at the next update (``r + period``) if
     the worker finished within a period, so ``max_lag`` must be at least ``period``; the
@@ -50,12 +57,14 @@ class BackgroundOccupancyPredictor(LeafSystem):
 
     def __init__(self, model, stopping_time: float, period: float, base_model: str = "unicycle",
                  settings=None, future_tolerance: float = 1e-3, slices: int = 1,
-                 max_lag: float | None = None):
+                 max_lag: float | None = None, keep_late: bool = False):
         super().__init__()
         max_lag = 2.0 * period if max_lag is None else float(max_lag)
         if not (np.isfinite(max_lag) and max_lag >= period > 0.0):
             raise ValueError(f"max_lag must be >= period ({period!r}), got {max_lag!r}")
         self.max_lag = max_lag
+        self.keep_late = bool(keep_late)
+        self.late_updates = 0  # updates that found the newest prediction older than max_lag
         self._predictor = OccupancyPredictor(model, stopping_time, period + max_lag, base_model,
                                              settings, future_tolerance, slices)
         self._requests = LatestSlot()
@@ -119,10 +128,13 @@ class BackgroundOccupancyPredictor(LeafSystem):
         self._requests.put((self._poses_now(context), now))
         self._wake.set()
         result = self._results.get()
-        if result is None or not 0.0 <= now - result[1] <= self.max_lag + 1e-9:
-            occupancy = Occupancy.invalid()  # the worker is behind: stop
-        else:
+        if result is None or now < result[1]:
+            occupancy = Occupancy.invalid()  # nothing, or from another run's clock
+        elif now - result[1] <= self.max_lag + 1e-9:
             occupancy = result[0]
+        else:  # the worker is behind
+            self.late_updates += 1
+            occupancy = result[0] if self.keep_late else Occupancy.invalid()
         self._store(state, occupancy)
 
     def _calc_horizon(self, context, output):
