@@ -87,6 +87,17 @@ def run(periods: int, settle: float = 2.0) -> dict:
         return result
 
 
+def _resident_mb() -> float:
+    with open("/proc/self/statm") as statm:
+        return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def sample_memory(samples: list, stop: threading.Event, every: float = 10.0) -> None:
+    """Resident memory (MB) every ``every`` s, to see whether a long run keeps it flat."""
+    while not stop.wait(every):
+        samples.append((time.monotonic(), _resident_mb()))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--periods", type=int, default=2000)
@@ -95,7 +106,11 @@ def main() -> None:
 
     runner.run_realtime = _recording_run_realtime(runner.run_realtime)
     load_before = os.getloadavg()[0]
+    samples, sampled = [], threading.Event()
+    sampler = threading.Thread(target=sample_memory, args=(samples, sampled), daemon=True)
+    sampler.start()
     result = run(args.periods)
+    sampled.set()
     load_after = os.getloadavg()[0]
     s = result["summary"]
     print(f"load average (1 min): {load_before:.2f} before, {load_after:.2f} after; "
@@ -117,6 +132,13 @@ def main() -> None:
     print(f"  robot stopped {s['time_stopped']:.1f} s of {s['duration']:.1f} s")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"peak resident memory {peak:.0f} MB")
+    if len(samples) >= 4:  # from 30 s in (the Diagram built, the worker seen) to the end
+        begin = samples[0][0]
+        steady = [(t - begin, mb) for t, mb in samples if t - begin >= 30.0]
+        if steady:
+            print(f"resident memory {steady[0][1]:.0f} MB at {steady[0][0]:.0f} s, "
+                  f"{steady[-1][1]:.0f} MB at {steady[-1][0]:.0f} s "
+                  f"(max {max(mb for _, mb in steady):.0f} MB)")
 
 
 if __name__ == "__main__":
