@@ -221,7 +221,6 @@ def run_deployment(config: DeploymentConfig, scenario: Scenario, stop: StopReque
         simulator.Initialize()
         sys.setswitchinterval(SWITCH_INTERVAL)
         stats = run_realtime(simulator, scenario.control_period, config.duration, stop)
-        sys.setswitchinterval(switch_interval)
         log = handles.logger.log()
     finally:
         sys.setswitchinterval(switch_interval)
