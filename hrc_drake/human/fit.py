@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numba import njit
 
 from hrc_drake.human.limits import (
     ALPHA1_LIMITS_DEG,
@@ -162,22 +163,36 @@ class _TorsoChain:
             local.append(point)
             on_torso.append(bool(chain))
         self.local = np.array(local)
-        self.on_torso = np.array(on_torso, dtype=float)
+        self.on_torso = np.array(on_torso, dtype=bool)
         self.offsets = np.array(offsets, dtype=float)
 
     def rows(self, names) -> np.ndarray:
         return np.array([self.index[name] for name in names], dtype=int)
 
-    def __call__(self, q: np.ndarray) -> np.ndarray:
-        """Positions (N, k, 3) for torso coordinates q (N, 4) = (x, y, theta, rho)."""
-        rho = q[:, 3:4] * self.on_torso
-        c, s = np.cos(rho), np.sin(rho)
-        lx, ly, lz = self.local.T
-        bx = c * lx + s * lz + self.offsets[:, 0]
-        by = ly + self.offsets[:, 1]
-        bz = c * lz - s * lx + self.offsets[:, 2]
-        ct, st = np.cos(q[:, 2:3]), np.sin(q[:, 2:3])
-        return np.stack([ct * bx - st * by + q[:, 0:1], st * bx + ct * by + q[:, 1:2], bz], axis=-1)
+    def __call__(self, q: np.ndarray, rows=None) -> np.ndarray:
+        """Positions (N, k, 3) for torso coordinates q (N, 4) = (x, y, theta, rho), of the
+        keypoints in ``rows`` (all when None)."""
+        if rows is None:
+            return _torso_points(q, self.local, self.on_torso, self.offsets)
+        return _torso_points(q, self.local[rows], self.on_torso[rows], self.offsets[rows])
+
+
+@njit(cache=True)
+def _torso_points(q, local, on_torso, offsets):
+    """:class:`_TorsoChain` compiled: ``Rz(theta) (Ry(rho) local + offset) + (x, y, 0)``
+    for each q (N, 4), ``rho`` applied to the points on the torso (``on_torso`` 1) only."""
+    out = np.empty((q.shape[0], local.shape[0], 3))
+    for n in range(q.shape[0]):
+        ct, st = np.cos(q[n, 2]), np.sin(q[n, 2])
+        cr, sr = np.cos(q[n, 3]), np.sin(q[n, 3])
+        for i in range(local.shape[0]):
+            c, s = (cr, sr) if on_torso[i] else (1.0, 0.0)
+            bx = c * local[i, 0] + s * local[i, 2] + offsets[i, 0]
+            by = local[i, 1] + offsets[i, 1]
+            out[n, i, 0] = ct * bx - st * by + q[n, 0]
+            out[n, i, 1] = st * bx + ct * by + q[n, 1]
+            out[n, i, 2] = c * local[i, 2] - s * local[i, 0] + offsets[i, 2]
+    return out
 
 
 class _ArmChain:
@@ -213,7 +228,7 @@ class _ArmChain:
             if frame != f"forearm_{side}" or np.any(np.asarray(position)[:2]):
                 raise ValueError(f"arm keypoint {name!r} must lie on the forearm's axis")
             axial.append(position[2])
-        self.axial = np.array(axial)[None, :, None]
+        self.axial = np.array(axial, dtype=float)
 
     def same_points(self, other: "_ArmChain") -> bool:
         """Whether ``other`` gives the same positions (the other arm, the same keypoints)."""
@@ -221,13 +236,26 @@ class _ArmChain:
 
     def __call__(self, alpha: np.ndarray) -> np.ndarray:
         """Positions (N, k, 3) in the shoulder frame for arm angles alpha (4, N) (rad)."""
-        c1, c2, c3, c4 = np.cos(alpha)
-        s1, s2, s3, s4 = np.sin(alpha)
-        upper_axis = np.stack([-s2, s1 * c2, c1 * c2], axis=-1)  # Rx(-a1) Ry(-a2) e_z
+        return _arm_points(alpha, self.elbow_z, self.axial)
+
+
+@njit(cache=True)
+def _arm_points(alpha, elbow_z, axial):
+    """:class:`_ArmChain` compiled: ``elbow_z * E - axial * F`` for each column of alpha."""
+    out = np.empty((alpha.shape[1], axial.shape[0], 3))
+    for n in range(alpha.shape[1]):
+        c1, s1 = np.cos(alpha[0, n]), np.sin(alpha[0, n])
+        c2, s2 = np.cos(alpha[1, n]), np.sin(alpha[1, n])
+        c3, s3 = np.cos(alpha[2, n]), np.sin(alpha[2, n])
+        c4, s4 = np.cos(alpha[3, n]), np.sin(alpha[3, n])
+        upper = (-s2, s1 * c2, c1 * c2)  # Rx(-a1) Ry(-a2) e_z
         x, y, z = c3 * s4, s3 * s4, c4  # Rz(a3) (sin a4, 0, cos a4)
         x, z = c2 * x - s2 * z, s2 * x + c2 * z  # Ry(-a2)
-        forearm = np.stack([x, c1 * y + s1 * z, c1 * z - s1 * y], axis=-1)  # Rx(-a1)
-        return self.elbow_z * upper_axis[:, None] - forearm[:, None] * self.axial
+        forearm = (x, c1 * y + s1 * z, c1 * z - s1 * y)  # Rx(-a1)
+        for i in range(axial.shape[0]):
+            for j in range(3):
+                out[n, i, j] = elbow_z * upper[j] - axial[i] * forearm[j]
+    return out
 
 
 @lru_cache(maxsize=16)
@@ -413,10 +441,11 @@ def _fit_torso(model, points: dict, start: np.ndarray, budget: _Budget) -> np.nd
     names = tuple(name for name in TORSO_KEYPOINTS if name in points)
     chain = _torso_chain(model)
     rows = chain.rows(names)
+    local, on_torso, offsets = chain.local[rows], chain.on_torso[rows], chain.offsets[rows]
     targets = np.array([points[name] for name in names]).ravel()
 
     def residuals(q_batch):
-        return chain(q_batch)[:, rows].reshape(len(q_batch), -1) - targets
+        return _torso_points(q_batch, local, on_torso, offsets).reshape(len(q_batch), -1) - targets
 
     rho_low, rho_high = np.radians(RHO_LIMITS_DEG)
     lower = np.array([-np.inf, -np.inf, -np.inf, rho_low])
@@ -561,8 +590,21 @@ def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget,
     return best_u, best_cost
 
 
+def _arm_problems(model, points: dict, p: np.ndarray) -> list:
+    """The arms with keypoints, moved into their shoulder frames at the torso of ``p``."""
+    torso_rotation = _torso_rotation(p[THETA], p[RHO])
+    chain = _torso_chain(model)
+    shoulders = chain(p[None, :4], chain.rows(SHOULDERS))[0]
+    problems = []
+    for side, shoulder in zip(ARM_OFFSETS, shoulders, strict=True):
+        names = tuple(f"{part}_{side}" for part in ARM_KEYPOINTS if f"{part}_{side}" in points)
+        if names:
+            problems.append(_ArmProblem(model, side, names, shoulder, torso_rotation, points))
+    return problems
+
+
 def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> tuple:
-    """Both arms' angles with the torso of ``p`` held fixed: p, their cost, the names used.
+    """Both arms' angles with the torso of ``p`` held fixed: p and the arms' problems.
 
     Seeds, each tried only while the fit is still poor: the previous fit
     (tracking; both arms in one least squares), the two closed-form
@@ -570,16 +612,9 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
     arm's shoulder frame once, so the least squares runs on the arm's own
     short chain. An arm without keypoints keeps its angles from ``p``.
     """
-    torso_rotation = _torso_rotation(p[THETA], p[RHO])
-    chain = _torso_chain(model)
-    shoulders = chain(p[None, :4])[0][chain.rows(SHOULDERS)]
-    problems = []
-    for side, shoulder in zip(ARM_OFFSETS, shoulders, strict=True):
-        names = tuple(f"{part}_{side}" for part in ARM_KEYPOINTS if f"{part}_{side}" in points)
-        if names:
-            problems.append(_ArmProblem(model, side, names, shoulder, torso_rotation, points))
+    problems = _arm_problems(model, points, p)
     if not problems:
-        return p, 0.0, set()
+        return p, problems
     if initial is not None:  # tracking: the previous fit is almost always the right basin
         starts = [
             arm_unit_from_angles(initial[ARM_OFFSETS[problem.side] :][:4]) for problem in problems
@@ -588,15 +623,13 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
     else:
         fits = [(None, np.inf)] * len(problems)
     p = p.copy()
-    cost = 0.0
     for problem, (u, arm_cost) in zip(problems, fits, strict=True):
         refit = ARM_REFIT_RMS if initial is None else ARM_TRACKED_REFIT_RMS
         if arm_cost > len(problem.names) * refit**2:
             u, arm_cost = _search_arm(problem, u, arm_cost, budget, grid=initial is None)
         offset = ARM_OFFSETS[problem.side]
         p[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
-        cost += arm_cost
-    return p, cost, {name for problem in problems for name in problem.names}
+    return p, problems
 
 
 @dataclass(frozen=True)
@@ -615,42 +648,38 @@ class FitResult:
         return max(self.errors.values(), default=0.0)
 
 
-def _fit(model, points: dict, initial) -> tuple[np.ndarray, float]:
-    """The fit of ``points`` (checked, at least the minimum): p and its RMS residual."""
+def _fit(model, points: dict, initial) -> tuple[np.ndarray, float, dict]:
+    """The fit of ``points`` (checked, at least the minimum): p, its RMS residual and the
+    error of each keypoint."""
     p = _neutral_configuration() if initial is None else initial.copy()
     budget = _Budget(FIT_EVALUATIONS)
     p[:4] = _fit_torso(model, points, _torso_start(model, points, initial), budget)
-    p, arms_cost, arm_names = _fit_arms(model, points, p, initial, budget)
+    p, problems = _fit_arms(model, points, p, initial, budget)
     # The arm angles come from the limit coordinates: admissible, so
-    # projecting them again only rounds and their errors are the fits' costs.
+    # projecting them again only rounds.
     p = model.project_to_limits(p)
-    chain = _torso_chain(model)
-    body = [name for name in points if name not in arm_names]
-    fitted = chain(p[None, :4])[0][chain.rows(body)]
-    targets = np.array([points[name] for name in body])
-    cost = arms_cost + float(np.sum((fitted - targets) ** 2))
-    return p, float(np.sqrt(cost / len(points)))
+    errors = _keypoint_errors(model, points, p, problems)
+    residual = float(np.sqrt(np.mean(np.square(list(errors.values())))))
+    return p, residual, errors
 
 
-def _keypoint_errors(model, points: dict, p: np.ndarray) -> dict:
-    """Distance (m) between each given keypoint and the model's at ``p``."""
-    chain = _torso_chain(model)
-    arm_names = {f"{part}_{side}" for part in ARM_KEYPOINTS for side in ARM_OFFSETS}
+def _keypoint_errors(model, points: dict, p: np.ndarray, problems=None) -> dict:
+    """Distance (m) between each given keypoint and the model's at ``p``; ``problems``: the
+    arms' (:func:`_arm_problems`) at the torso of ``p``, when already built."""
+    if problems is None:
+        problems = _arm_problems(model, points, p)
+    arm_names = {name for problem in problems for name in problem.names}
     body = [name for name in points if name not in arm_names]
     errors = {}
     if body:
-        fitted = chain(p[None, :4])[0][chain.rows(body)]
+        chain = _torso_chain(model)
+        fitted = chain(p[None, :4], chain.rows(body))[0]
         targets = np.array([points[name] for name in body])
         errors.update(zip(body, np.linalg.norm(fitted - targets, axis=1).tolist(), strict=True))
-    torso_rotation = _torso_rotation(p[THETA], p[RHO])
-    shoulders = chain(p[None, :4])[0][chain.rows(SHOULDERS)]
-    for side, shoulder in zip(ARM_OFFSETS, shoulders, strict=True):
-        names = tuple(f"{part}_{side}" for part in ARM_KEYPOINTS if f"{part}_{side}" in points)
-        if names:
-            problem = _ArmProblem(model, side, names, shoulder, torso_rotation, points)
-            offset = ARM_OFFSETS[side]
-            arm = problem.chain(p[offset : offset + 4].reshape(4, 1))[0] - problem.targets
-            errors.update(zip(names, np.linalg.norm(arm, axis=1).tolist(), strict=True))
+    for problem in problems:
+        offset = ARM_OFFSETS[problem.side]
+        arm = problem.chain(p[offset : offset + 4].reshape(4, 1))[0] - problem.targets
+        errors.update(zip(problem.names, np.linalg.norm(arm, axis=1).tolist(), strict=True))
     return errors
 
 
@@ -676,8 +705,7 @@ def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> F
     occupancy grown by :attr:`FitResult.max_error` still covers the jump.
     """
     points, initial = _check_fit_inputs(model, keypoints, initial)
-    p, residual = _fit(model, points, initial)
-    errors = _keypoint_errors(model, points, p)
+    p, residual, errors = _fit(model, points, initial)
     if outlier_error is None or len(points) <= len(MINIMUM_KEYPOINTS) + 2:
         return FitResult(p, residual, errors)
     worst = max(errors, key=errors.get)
@@ -686,7 +714,7 @@ def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> F
     rest = {name: point for name, point in points.items() if name != worst}
     if "pelvis" not in rest and not {"hip_left", "hip_right"} <= rest.keys():
         return FitResult(p, residual, errors)
-    refit, refit_residual = _fit(model, rest, p)
+    refit, refit_residual, _ = _fit(model, rest, p)
     before = np.sqrt(np.mean([errors[name] ** 2 for name in rest]))
     if refit_residual >= before:
         return FitResult(p, residual, errors)
@@ -706,4 +734,5 @@ def fit_configuration(model, keypoints: dict, initial=None) -> tuple[np.ndarray,
     distance (m) between the given upper-body keypoints and the model's at ``p``.
     """
     points, initial = _check_fit_inputs(model, keypoints, initial)
-    return _fit(model, points, initial)
+    p, residual, _ = _fit(model, points, initial)
+    return p, residual
