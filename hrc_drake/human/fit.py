@@ -268,16 +268,58 @@ def _arm_chain(model, side: str, names: tuple) -> _ArmChain:
     return _ArmChain(model, side, names)
 
 
+def _bilinear_bounds() -> np.ndarray:
+    """The coupled bounds (15b)-(15c) as ``c0 + c1 a1 + c2 a2 + c3 a1 a2`` (degrees), rows
+    low a2, high a2, low a3, high a3: taken from :mod:`hrc_drake.human.limits` at four corners
+    and checked there on a grid, so the compiled coordinates below are the limits' own."""
+    functions = (
+        lambda a1, a2: alpha2_bounds_deg(a1)[0],
+        lambda a1, a2: alpha2_bounds_deg(a1)[1],
+        lambda a1, a2: alpha3_bounds_deg(a1, a2)[0],
+        lambda a1, a2: alpha3_bounds_deg(a1, a2)[1],
+    )
+    coefficients = []
+    grid = np.linspace(-200.0, 200.0, 9)
+    a1, a2 = np.meshgrid(grid, grid)
+    for bound in functions:
+        f00, f10, f01, f11 = (float(bound(x, y)) for x, y in ((0, 0), (1, 0), (0, 1), (1, 1)))
+        c = np.array([f00, f10 - f00, f01 - f00, f11 - f10 - f01 + f00])
+        if not np.allclose(c[0] + c[1] * a1 + c[2] * a2 + c[3] * a1 * a2, bound(a1, a2), atol=1e-9):
+            raise ValueError("the fit's limit coordinates need the bounds (15b)-(15c) bilinear")
+        coefficients.append(c)
+    return np.array(coefficients)
+
+
+_ARM_BOUNDS = _bilinear_bounds()
+_ARM_RANGES = np.array([ALPHA1_LIMITS_DEG, ALPHA4_LIMITS_DEG], dtype=float)
+
+
+@njit(cache=True)
+def _angles_from_unit(u, ranges, bounds):
+    """Arm angles (4, N) in radians from limit coordinates u (N, 4), compiled (see
+    :func:`_unit_to_angles`); ``ranges``: a1's and a4's limits; ``bounds``: the coupled
+    ones, :func:`_bilinear_bounds`."""
+    out = np.empty((4, u.shape[0]))
+    for n in range(u.shape[0]):
+        a1 = ranges[0, 0] + u[n, 0] * (ranges[0, 1] - ranges[0, 0])
+        low = bounds[0, 0] + bounds[0, 1] * a1
+        high = bounds[1, 0] + bounds[1, 1] * a1
+        a2 = low + u[n, 1] * (high - low)
+        low = bounds[2, 0] + bounds[2, 1] * a1 + bounds[2, 2] * a2 + bounds[2, 3] * a1 * a2
+        high = bounds[3, 0] + bounds[3, 1] * a1 + bounds[3, 2] * a2 + bounds[3, 3] * a1 * a2
+        a3 = low + u[n, 2] * (high - low)
+        a4 = ranges[1, 0] + u[n, 3] * (ranges[1, 1] - ranges[1, 0])
+        out[0, n] = np.radians(a1)
+        out[1, n] = np.radians(a2)
+        out[2, n] = np.radians(a3)
+        out[3, n] = np.radians(a4)
+    return out
+
+
 def _unit_to_angles(u: np.ndarray) -> np.ndarray:
-    """Arm angles (4, N) in radians from limit coordinates u (N, 4)."""
-    u1, u2, u3, u4 = u.T
-    a1 = ALPHA1_LIMITS_DEG[0] + u1 * (ALPHA1_LIMITS_DEG[1] - ALPHA1_LIMITS_DEG[0])
-    lo2, hi2 = alpha2_bounds_deg(a1)
-    a2 = lo2 + u2 * (hi2 - lo2)
-    lo3, hi3 = alpha3_bounds_deg(a1, a2)
-    a3 = lo3 + u3 * (hi3 - lo3)
-    a4 = ALPHA4_LIMITS_DEG[0] + u4 * (ALPHA4_LIMITS_DEG[1] - ALPHA4_LIMITS_DEG[0])
-    return np.radians(np.array([a1, a2, a3, a4]))
+    """Arm angles (4, N) in radians from limit coordinates u (N, 4): a1 between its bounds,
+    a2 between its bounds at that a1, a3 between its bounds at (a1, a2), a4 between its bounds."""
+    return _angles_from_unit(np.ascontiguousarray(u, dtype=float), _ARM_RANGES, _ARM_BOUNDS)
 
 
 def arm_angles_from_unit(u: np.ndarray) -> np.ndarray:

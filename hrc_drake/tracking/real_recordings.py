@@ -16,6 +16,7 @@ from hrc_drake.tracking.bvh import BvhMotion, bvh_keypoints, read_bvh
 REAL_RECORDINGS = {
     "walk": "recordings/real/cmu_07_01_walk.bvh",
     "turn": "recordings/real/cmu_16_30_turn.bvh",
+    "reach": "recordings/real/cmu_14_07_reach.bvh",
 }
 """Short name -> file below ``models/``."""
 CMU_LENGTH_UNIT = 0.45
