@@ -32,6 +32,7 @@ chains are checked against the model's own (``HumanModel.chains``,
 ``HumanModel.local_keypoints``) when built, so they are the model's geometry.
 """
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -554,32 +555,35 @@ def _fit_torso(model, points: dict, start: np.ndarray, budget: _Budget) -> np.nd
     return torso
 
 
-def _axis_rotation(axis: int, angle: float) -> np.ndarray:
-    return _rotate(np.eye(3)[None], axis, np.array([angle]))[0].T
-
-
 def _arm_closed_form(upper: np.ndarray, forearm) -> list:
     """Arm angles (both shoulder branches) from the upper arm and forearm directions.
 
     Directions in the shoulder frame of :class:`_ArmChain`, where the upper
     arm points along ``Rx(-a1) Ry(-a2) (0, 0, -1)`` and the forearm along
     ``Rx(-a1) Ry(-a2) Rz(a3) (sin a4, 0, cos a4)``: exact for exact keypoints,
-    seeds for the least squares otherwise.
+    seeds for the least squares otherwise. Scalar arithmetic (``math``): it runs
+    in the tracking loop, where numpy's per-call cost would dominate.
     """
-    if np.linalg.norm(upper) < 1e-9:
+    ux, uy, uz = (float(value) for value in upper)
+    norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if norm < 1e-9:
         return []
-    upper = upper / np.linalg.norm(upper)
+    ux, uy, uz = ux / norm, uy / norm, uz / norm
     seeds = []
-    flexion = np.arcsin(np.clip(upper[0], -1.0, 1.0))
-    for a2 in (flexion, np.pi - flexion):
-        c2 = np.cos(a2)
-        a1 = np.arctan2(-upper[1] / c2, -upper[2] / c2) if abs(c2) > 1e-9 else 0.0
-        a3, a4 = 0.0, np.pi
+    flexion = math.asin(min(max(ux, -1.0), 1.0))
+    for a2 in (flexion, math.pi - flexion):
+        c2, s2 = math.cos(a2), math.sin(a2)
+        a1 = math.atan2(-uy / c2, -uz / c2) if abs(c2) > 1e-9 else 0.0
+        a3, a4 = 0.0, math.pi
         if forearm is not None and np.linalg.norm(forearm) > 1e-9:
-            local = _axis_rotation(1, a2) @ _axis_rotation(0, a1) @ forearm
-            local /= np.linalg.norm(local)
-            a4 = np.arccos(np.clip(local[2], -1.0, 1.0))
-            a3 = np.arctan2(local[1], local[0]) if np.hypot(local[0], local[1]) > 1e-9 else 0.0
+            fx, fy, fz = (float(value) for value in forearm)
+            c1, s1 = math.cos(a1), math.sin(a1)
+            fy, fz = c1 * fy - s1 * fz, s1 * fy + c1 * fz  # Rx(a1)
+            fx, fz = c2 * fx + s2 * fz, c2 * fz - s2 * fx  # Ry(a2)
+            norm_local = math.sqrt(fx * fx + fy * fy + fz * fz)
+            fx, fy, fz = fx / norm_local, fy / norm_local, fz / norm_local
+            a4 = math.acos(min(max(fz, -1.0), 1.0))
+            a3 = math.atan2(fy, fx) if math.hypot(fx, fy) > 1e-9 else 0.0
         seeds.append(_turn_into_limits(np.array([a1, a2, a3, a4])))
     return seeds
 
@@ -590,13 +594,11 @@ def _turn_into_limits(alpha: np.ndarray) -> np.ndarray:
     The limits of a3 reach past 180 deg (up to 186 deg at a1 = 160 deg), so
     an angle wrapped into (-180, 180] deg can be the right pose outside them.
     """
-    degrees = np.degrees(np.angle(np.exp(1j * alpha)))
-    turns = np.array([-360.0, 0.0, 360.0])
+    degrees = [math.degrees(math.atan2(math.sin(value), math.cos(value))) for value in alpha]
 
     def nearest(value, low, high):
-        candidates = value + turns
-        outside = np.maximum(low - candidates, 0.0) + np.maximum(candidates - high, 0.0)
-        return candidates[np.argmin(outside)]
+        candidates = (value - 360.0, value, value + 360.0)
+        return min(candidates, key=lambda c: max(low - c, 0.0) + max(c - high, 0.0))
 
     a1 = nearest(degrees[0], *ALPHA1_LIMITS_DEG)
     a2 = nearest(degrees[1], *alpha2_bounds_deg(a1))
@@ -794,6 +796,30 @@ def _check_fit_inputs(model, keypoints: dict, initial):
     return points, initial
 
 
+def _refit_without(model, rest: dict, p: np.ndarray, left_out: str) -> tuple[np.ndarray, float]:
+    """The fit of ``rest`` (the keypoints of ``p``'s fit but ``left_out``), warm from ``p``,
+    and its RMS residual. An arm keypoint left out changes only its arm's least squares,
+    so the torso and the other arm are kept from ``p``; any other is fitted again in full."""
+    part, _, side = left_out.rpartition("_")
+    if part not in ARM_KEYPOINTS or side not in ARM_OFFSETS:
+        refit, residual, _ = _fit(model, rest, p)
+        return refit, residual
+    problems = _arm_problems(model, rest, p)
+    refit = p.copy()
+    budget = _Budget(FIT_EVALUATIONS)
+    offset = ARM_OFFSETS[side]
+    for problem in problems:
+        if problem.side == side:
+            start = arm_unit_from_angles(p[offset : offset + 4])
+            [(u, cost)] = _refine_arms([problem], [start], budget)
+            if cost > len(problem.names) * ARM_TRACKED_REFIT_RMS**2:
+                u, cost = _search_arm(problem, u, cost, budget, grid=False)
+            refit[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
+    refit = model.project_to_limits(refit)
+    errors = _keypoint_errors(model, rest, refit, problems)
+    return refit, float(np.sqrt(np.mean(np.square(list(errors.values())))))
+
+
 def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> FitResult:
     """The fit of :func:`fit_configuration`, with each keypoint's error.
 
@@ -813,7 +839,7 @@ def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> F
     rest = {name: point for name, point in points.items() if name != worst}
     if "pelvis" not in rest and not {"hip_left", "hip_right"} <= rest.keys():
         return FitResult(p, residual, errors)
-    refit, refit_residual, _ = _fit(model, rest, p)
+    refit, refit_residual = _refit_without(model, rest, p, worst)
     before = np.sqrt(np.mean([errors[name] ** 2 for name in rest]))
     if refit_residual >= before:
         return FitResult(p, residual, errors)
