@@ -24,24 +24,39 @@ second fit, and its error still reported.
 
 Cost: the kinematics is written out in closed form for the torso (one
 chain for every keypoint off the forearms) and for an arm in its shoulder
-frame (the keypoints moved there once per fit), vectorised over the
-Levenberg-Marquardt stencil, whose trial step and finite-difference
+frame (the keypoints moved there once per fit), compiled and vectorised over
+the Levenberg-Marquardt stencil, whose trial step and finite-difference
 Jacobian are one batched evaluation. One fit spends at most
-``FIT_EVALUATIONS`` such evaluations in all: a hard bound on the work. Both
-chains are checked against the model's own (``HumanModel.chains``,
-``HumanModel.local_keypoints``) when built, so they are the model's geometry.
+``FIT_EVALUATIONS`` such evaluations in all: a hard bound on the work.
+
+The job is split in three: the chains and the limit coordinates are in
+:mod:`hrc_drake.human.fit_kinematics` (checked against the model's own when
+built), the bounded least squares in :mod:`hrc_drake.human.least_squares`, and
+this module holds the fit itself: seeds, searches, outliers and the public API.
 """
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
-from numba import njit
 
+# The redundant aliases re-export the names this module's users import from it.
+from hrc_drake.human.fit_kinematics import (
+    _arm_chain,
+    _neutral_configuration,
+    _torso_chain,
+    _torso_points,
+    _torso_rotation,
+    _unit_to_angles,
+    arm_unit_from_angles,
+)
+from hrc_drake.human.fit_kinematics import arm_angles_from_unit as arm_angles_from_unit
+from hrc_drake.human.least_squares import LSQ_EVALUATIONS as LSQ_EVALUATIONS
+from hrc_drake.human.least_squares import LSQ_RELATIVE_DECREASE as LSQ_RELATIVE_DECREASE
+from hrc_drake.human.least_squares import LSQ_TOLERANCE as LSQ_TOLERANCE
+from hrc_drake.human.least_squares import _Budget, _least_squares_box
 from hrc_drake.human.limits import (
     ALPHA1_LIMITS_DEG,
-    ALPHA4_LIMITS_DEG,
     ARM_OFFSETS,
     RHO,
     RHO_LIMITS_DEG,
@@ -64,41 +79,50 @@ TORSO_KEYPOINTS = (
     "shoulder_left",
     "shoulder_right",
 )
+
+
 ARM_KEYPOINTS = ("elbow", "wrist", "hand", "handtip")
+
+
 IGNORED_KEYPOINTS = tuple(
     f"{part}_{side}" for part in ("knee", "ankle", "foot") for side in ARM_OFFSETS
 )
 """Leg keypoints the model has no DOF for: not fitted, not in the residual."""
+
+
 MINIMUM_KEYPOINTS = ("shoulder_left", "shoulder_right")
 """Also needed: ``pelvis`` or both hips."""
+
+
 SHOULDERS = tuple(f"shoulder_{side}" for side in ARM_OFFSETS)
+
 
 ARM_GRID = 5
 """Grid points per limit coordinate of the arm's seed search (5^4 seeds, bounds included)."""
+
+
 ARM_SEEDS_REFINED = 4
 """The best seeds of the grid that are refined by least squares."""
+
+
 ARM_EXACT_RMS = 1e-7
 """A fit this close (m) is taken as exact: no further seeds are tried."""
+
+
 ARM_REFIT_RMS = 0.03
 """An arm fit worse than this (m) from the previous fit is tried from the closed-form
 seeds, and worse than this from those, from the grid too."""
+
+
 ARM_TRACKED_REFIT_RMS = 0.08
 """When tracking, an arm is searched again only if the previous fit leaves it worse than
 this (m): a real arm is 2-4 cm off the model's (measured on the real recordings), a
 wrong basin tens of centimetres."""
-LSQ_EVALUATIONS = 40
-"""Most batched residual evaluations of one least-squares refinement."""
+
+
 FIT_EVALUATIONS = 160
 """Most batched residual evaluations of one whole fit (torso, arms, all seeds): a hard
 bound on the work; a search that runs out keeps the best fit found so far."""
-LSQ_STEP = 1e-7
-"""Forward-difference step of the Jacobian."""
-LSQ_EXACT_COST = 1e-24
-"""A sum of squared errors (m^2) this small is exact: the refinement stops."""
-LSQ_TOLERANCE = 1e-6
-"""The refinement stops when a step moves no coordinate further than this..."""
-LSQ_RELATIVE_DECREASE = 1e-3
-"""... or lowers the cost by less than this fraction."""
 
 
 class FitError(ValueError):
@@ -111,246 +135,6 @@ def _grid_seeds(points_per_axis: int) -> np.ndarray:
 
 
 _ARM_SEEDS = _grid_seeds(ARM_GRID)
-
-
-def _rotate(points: np.ndarray, axis: int, angle: np.ndarray) -> np.ndarray:
-    """Points (N, k, 3) rotated about a coordinate axis by per-batch angles (N,)."""
-    i, j = (axis + 1) % 3, (axis + 2) % 3
-    c = np.cos(angle)[:, None]
-    s = np.sin(angle)[:, None]
-    rotated = points.copy()
-    rotated[..., i] = c * points[..., i] - s * points[..., j]
-    rotated[..., j] = s * points[..., i] + c * points[..., j]
-    return rotated
-
-
-def _check_joint(joint, axis: int, dof: int, sign: float, angle_offset: float = 0.0) -> None:
-    if (joint.axis, joint.dof, joint.sign, joint.angle_offset) != (axis, dof, sign, angle_offset):
-        raise ValueError(f"the fit's kinematics does not match the model's joint {joint}")
-
-
-class _TorsoChain:
-    """World positions of the keypoints off the forearms as a function of (x, y, theta, rho).
-
-    A point of a frame carried by the torso (the shoulders too: their
-    keypoint is the arm chain's origin, which the arm's angles do not move)
-    is expressed once in the torso frame; the torso joint and the base pose
-    are then applied per call in closed form.
-    ``index[name]`` is the keypoint's row in the result.
-    """
-
-    def __init__(self, model):
-        neutral = _neutral_configuration()
-        self.index = {}
-        local, on_torso, offsets = [], [], []
-        for name, (frame, position) in model.local_keypoints.items():
-            chain = model.chains[frame]
-            if frame.startswith("forearm"):
-                continue
-            if any(joint.dof in range(4, CONFIGURATION_SIZE) for joint in chain[:-1]):
-                if np.any(np.asarray(position)):
-                    raise ValueError(f"keypoint {name!r} moves with an arm: not a torso keypoint")
-            point = np.asarray(position, dtype=float)
-            if chain:
-                torso = chain[-1]
-                _check_joint(torso, axis=1, dof=RHO, sign=1.0)
-                for joint in chain[:-1]:
-                    angle = np.array([joint.sign * neutral[joint.dof] + joint.angle_offset])
-                    point = _rotate(point[None, None], joint.axis, angle)[0, 0] + joint.offset
-                offsets.append(torso.offset)
-            else:
-                offsets.append((0.0, 0.0, 0.0))
-            self.index[name] = len(local)
-            local.append(point)
-            on_torso.append(bool(chain))
-        self.local = np.array(local)
-        self.on_torso = np.array(on_torso, dtype=bool)
-        self.offsets = np.array(offsets, dtype=float)
-
-    def rows(self, names) -> np.ndarray:
-        return np.array([self.index[name] for name in names], dtype=int)
-
-    def __call__(self, q: np.ndarray, rows=None) -> np.ndarray:
-        """Positions (N, k, 3) for torso coordinates q (N, 4) = (x, y, theta, rho), of the
-        keypoints in ``rows`` (all when None)."""
-        if rows is None:
-            return _torso_points(q, self.local, self.on_torso, self.offsets)
-        return _torso_points(q, self.local[rows], self.on_torso[rows], self.offsets[rows])
-
-
-@njit(cache=True)
-def _torso_points(q, local, on_torso, offsets):
-    """:class:`_TorsoChain` compiled: ``Rz(theta) (Ry(rho) local + offset) + (x, y, 0)``
-    for each q (N, 4), ``rho`` applied to the points on the torso (``on_torso`` 1) only."""
-    out = np.empty((q.shape[0], local.shape[0], 3))
-    for n in range(q.shape[0]):
-        ct, st = np.cos(q[n, 2]), np.sin(q[n, 2])
-        cr, sr = np.cos(q[n, 3]), np.sin(q[n, 3])
-        for i in range(local.shape[0]):
-            c, s = (cr, sr) if on_torso[i] else (1.0, 0.0)
-            bx = c * local[i, 0] + s * local[i, 2] + offsets[i, 0]
-            by = local[i, 1] + offsets[i, 1]
-            out[n, i, 0] = ct * bx - st * by + q[n, 0]
-            out[n, i, 1] = st * bx + ct * by + q[n, 1]
-            out[n, i, 2] = c * local[i, 2] - s * local[i, 0] + offsets[i, 2]
-    return out
-
-
-class _ArmChain:
-    """One arm's keypoints in its shoulder frame as a function of the arm's four angles.
-
-    The shoulder frame is the torso frame moved to the shoulder joint and,
-    for the left arm, mirrored in the sagittal plane (y -> -y), which turns
-    the left arm's chain into the right arm's: ``Rx(-a1) Ry(-a2) Rz(a3)``
-    then the elbow ``Ry(a4 - 180 deg)`` (see :mod:`hrc_drake.human.model`).
-    The elbow and the arm's keypoints lie on the limbs' long axes, so a
-    keypoint is ``elbow_z * E - z * F`` with ``E`` the upper arm's axis and
-    ``F`` the forearm's direction, written out in closed form.
-    """
-
-    def __init__(self, model, side: str, names):
-        offset = ARM_OFFSETS[side]
-        mirror = 1.0 if side == "right" else -1.0
-        rotation, flexion, abduction, _ = model.chains[f"upper_arm_{side}"]
-        elbow = model.chains[f"forearm_{side}"][0]
-        _check_joint(rotation, axis=2, dof=offset + 2, sign=mirror)
-        _check_joint(flexion, axis=1, dof=offset + 1, sign=-1.0)
-        _check_joint(abduction, axis=0, dof=offset, sign=-mirror)
-        _check_joint(elbow, axis=1, dof=offset + 3, sign=1.0, angle_offset=-np.pi)
-        if any(np.any(np.asarray(joint.offset)) for joint in (rotation, flexion)):
-            raise ValueError("the fit's arm kinematics needs the shoulder's axes to intersect")
-        if np.any(np.asarray(elbow.offset)[:2]):
-            raise ValueError("the fit's arm kinematics needs the elbow on the upper arm's axis")
-        self.mirror = np.array([1.0, mirror, 1.0])
-        self.elbow_z = float(elbow.offset[2])
-        axial = []
-        for name in names:
-            frame, position = model.local_keypoints[name]
-            if frame != f"forearm_{side}" or np.any(np.asarray(position)[:2]):
-                raise ValueError(f"arm keypoint {name!r} must lie on the forearm's axis")
-            axial.append(position[2])
-        self.axial = np.array(axial, dtype=float)
-
-    def same_points(self, other: "_ArmChain") -> bool:
-        """Whether ``other`` gives the same positions (the other arm, the same keypoints)."""
-        return self.elbow_z == other.elbow_z and np.array_equal(self.axial, other.axial)
-
-    def __call__(self, alpha: np.ndarray) -> np.ndarray:
-        """Positions (N, k, 3) in the shoulder frame for arm angles alpha (4, N) (rad)."""
-        return _arm_points(alpha, self.elbow_z, self.axial)
-
-
-@njit(cache=True)
-def _arm_points(alpha, elbow_z, axial):
-    """:class:`_ArmChain` compiled: ``elbow_z * E - axial * F`` for each column of alpha."""
-    out = np.empty((alpha.shape[1], axial.shape[0], 3))
-    for n in range(alpha.shape[1]):
-        c1, s1 = np.cos(alpha[0, n]), np.sin(alpha[0, n])
-        c2, s2 = np.cos(alpha[1, n]), np.sin(alpha[1, n])
-        c3, s3 = np.cos(alpha[2, n]), np.sin(alpha[2, n])
-        c4, s4 = np.cos(alpha[3, n]), np.sin(alpha[3, n])
-        upper = (-s2, s1 * c2, c1 * c2)  # Rx(-a1) Ry(-a2) e_z
-        x, y, z = c3 * s4, s3 * s4, c4  # Rz(a3) (sin a4, 0, cos a4)
-        x, z = c2 * x - s2 * z, s2 * x + c2 * z  # Ry(-a2)
-        forearm = (x, c1 * y + s1 * z, c1 * z - s1 * y)  # Rx(-a1)
-        for i in range(axial.shape[0]):
-            for j in range(3):
-                out[n, i, j] = elbow_z * upper[j] - axial[i] * forearm[j]
-    return out
-
-
-@lru_cache(maxsize=16)
-def _torso_chain(model) -> _TorsoChain:
-    return _TorsoChain(model)
-
-
-@lru_cache(maxsize=64)
-def _arm_chain(model, side: str, names: tuple) -> _ArmChain:
-    return _ArmChain(model, side, names)
-
-
-def _bilinear_bounds() -> np.ndarray:
-    """The coupled bounds (15b)-(15c) as ``c0 + c1 a1 + c2 a2 + c3 a1 a2`` (degrees), rows
-    low a2, high a2, low a3, high a3: taken from :mod:`hrc_drake.human.limits` at four corners
-    and checked there on a grid, so the compiled coordinates below are the limits' own."""
-    functions = (
-        lambda a1, a2: alpha2_bounds_deg(a1)[0],
-        lambda a1, a2: alpha2_bounds_deg(a1)[1],
-        lambda a1, a2: alpha3_bounds_deg(a1, a2)[0],
-        lambda a1, a2: alpha3_bounds_deg(a1, a2)[1],
-    )
-    coefficients = []
-    grid = np.linspace(-200.0, 200.0, 9)
-    a1, a2 = np.meshgrid(grid, grid)
-    for bound in functions:
-        f00, f10, f01, f11 = (float(bound(x, y)) for x, y in ((0, 0), (1, 0), (0, 1), (1, 1)))
-        c = np.array([f00, f10 - f00, f01 - f00, f11 - f10 - f01 + f00])
-        if not np.allclose(c[0] + c[1] * a1 + c[2] * a2 + c[3] * a1 * a2, bound(a1, a2), atol=1e-9):
-            raise ValueError("the fit's limit coordinates need the bounds (15b)-(15c) bilinear")
-        coefficients.append(c)
-    return np.array(coefficients)
-
-
-_ARM_BOUNDS = _bilinear_bounds()
-_ARM_RANGES = np.array([ALPHA1_LIMITS_DEG, ALPHA4_LIMITS_DEG], dtype=float)
-
-
-@njit(cache=True)
-def _angles_from_unit(u, ranges, bounds):
-    """Arm angles (4, N) in radians from limit coordinates u (N, 4), compiled (see
-    :func:`_unit_to_angles`); ``ranges``: a1's and a4's limits; ``bounds``: the coupled
-    ones, :func:`_bilinear_bounds`."""
-    out = np.empty((4, u.shape[0]))
-    for n in range(u.shape[0]):
-        a1 = ranges[0, 0] + u[n, 0] * (ranges[0, 1] - ranges[0, 0])
-        low = bounds[0, 0] + bounds[0, 1] * a1
-        high = bounds[1, 0] + bounds[1, 1] * a1
-        a2 = low + u[n, 1] * (high - low)
-        low = bounds[2, 0] + bounds[2, 1] * a1 + bounds[2, 2] * a2 + bounds[2, 3] * a1 * a2
-        high = bounds[3, 0] + bounds[3, 1] * a1 + bounds[3, 2] * a2 + bounds[3, 3] * a1 * a2
-        a3 = low + u[n, 2] * (high - low)
-        a4 = ranges[1, 0] + u[n, 3] * (ranges[1, 1] - ranges[1, 0])
-        out[0, n] = np.radians(a1)
-        out[1, n] = np.radians(a2)
-        out[2, n] = np.radians(a3)
-        out[3, n] = np.radians(a4)
-    return out
-
-
-def _unit_to_angles(u: np.ndarray) -> np.ndarray:
-    """Arm angles (4, N) in radians from limit coordinates u (N, 4): a1 between its bounds,
-    a2 between its bounds at that a1, a3 between its bounds at (a1, a2), a4 between its bounds."""
-    return _angles_from_unit(np.ascontiguousarray(u, dtype=float), _ARM_RANGES, _ARM_BOUNDS)
-
-
-def arm_angles_from_unit(u: np.ndarray) -> np.ndarray:
-    """Arm angles (N, 4) in radians from limit coordinates u (N, 4) in [0, 1]."""
-    return _unit_to_angles(np.atleast_2d(np.asarray(u, dtype=float))).T
-
-
-def arm_unit_from_angles(alpha: np.ndarray) -> np.ndarray:
-    """The inverse of :func:`arm_angles_from_unit` for one arm (4,), clipped into [0, 1]."""
-    a1, a2, a3, a4 = (float(value) for value in np.degrees(alpha))
-
-    def unit(value, low, high):
-        return min(max((value - float(low)) / (float(high) - float(low)), 0.0), 1.0)
-
-    u1 = unit(a1, *ALPHA1_LIMITS_DEG)
-    a1 = ALPHA1_LIMITS_DEG[0] + u1 * (ALPHA1_LIMITS_DEG[1] - ALPHA1_LIMITS_DEG[0])
-    lo2, hi2 = alpha2_bounds_deg(a1)
-    u2 = unit(a2, lo2, hi2)
-    a2 = float(lo2) + u2 * float(hi2 - lo2)
-    u3 = unit(a3, *alpha3_bounds_deg(a1, a2))
-    u4 = unit(a4, *ALPHA4_LIMITS_DEG)
-    return np.array([u1, u2, u3, u4])
-
-
-def _neutral_configuration() -> np.ndarray:
-    """Arms hanging straight (a = 0, a4 = 180 deg), torso upright."""
-    p = np.zeros(CONFIGURATION_SIZE)
-    for offset in ARM_OFFSETS.values():
-        p[offset + 3] = np.radians(ALPHA4_LIMITS_DEG[1])
-    return p
 
 
 def _check_keypoints(model, keypoints: dict) -> dict:
@@ -401,140 +185,6 @@ def _torso_start(model, points: dict, initial) -> np.ndarray:
     up = 0.5 * (points["shoulder_left"] + points["shoulder_right"]) - pivot
     rho = np.arctan2(up @ forward, up[2])
     return np.array([pivot[0], pivot[1], theta, rho])
-
-
-class _Budget:
-    """Residual evaluations left for one fit, shared by all its refinements."""
-
-    def __init__(self, evaluations: int):
-        self.left = evaluations
-
-    def take(self) -> int:
-        """The evaluations the next refinement may use (at least its starting point)."""
-        return max(1, min(LSQ_EVALUATIONS, self.left))
-
-    def spend(self, evaluations: int) -> None:
-        self.left -= evaluations
-
-
-@njit(cache=True)
-def _stencil(x, upper, step):
-    """``x`` and its forward-difference neighbours (n + 1, n), steps pointing into the box."""
-    n = x.shape[0]
-    h = np.empty(n)
-    points = np.empty((n + 1, n))
-    for i in range(n):
-        h[i] = step if x[i] + step <= upper[i] else -step
-    for k in range(n + 1):
-        points[k] = x
-    for i in range(n):
-        points[i + 1, i] = x[i] + h[i]
-    return points, h
-
-
-@njit(cache=True)
-def _linearise(values, h):
-    """Residuals at the stencil's centre, their Jacobian and the sum of their squares."""
-    m, n = values.shape[1], h.shape[0]
-    r = values[0].copy()
-    jacobian = np.empty((m, n))
-    cost = 0.0
-    for j in range(m):
-        cost += r[j] * r[j]
-        for i in range(n):
-            jacobian[j, i] = (values[i + 1, j] - r[j]) / h[i]
-    return r, jacobian, cost
-
-
-@njit(cache=True)
-def _normal_equations(jacobian, r, x, lower, upper):
-    """Gradient and Gauss-Newton matrix, with the variables on a bound that the gradient
-    pushes outwards held (a projected step would stall on them); whether all are held."""
-    m, n = jacobian.shape
-    gradient = np.zeros(n)
-    normal = np.zeros((n, n))
-    for i in range(n):
-        for j in range(m):
-            gradient[i] += jacobian[j, i] * r[j]
-        for k in range(n):
-            for j in range(m):
-                normal[i, k] += jacobian[j, i] * jacobian[j, k]
-    held = 0
-    for i in range(n):
-        if (x[i] <= lower[i] and gradient[i] > 0.0) or (x[i] >= upper[i] and gradient[i] < 0.0):
-            held += 1
-            gradient[i] = 0.0
-            normal[i, :] = 0.0
-            normal[:, i] = 0.0
-            normal[i, i] = 1.0
-    return gradient, normal, held == n
-
-
-@njit(cache=True)
-def _damped_step(normal, gradient, damping):
-    """The Levenberg-Marquardt step (diagonal scaling) and the decrease it predicts."""
-    n = gradient.shape[0]
-    system = normal.copy()
-    for i in range(n):
-        system[i, i] += damping * (normal[i, i] + 1e-9)
-    move = np.linalg.solve(system, gradient)
-    predicted = 0.0
-    for i in range(n):
-        predicted += 2.0 * move[i] * gradient[i]
-        for k in range(n):
-            predicted -= move[i] * normal[i, k] * move[k]
-    return move, predicted
-
-
-def _least_squares_box(residuals, x0, lower, upper, budget: _Budget):
-    """Levenberg-Marquardt on a box, projected; ``residuals`` maps (N, n) -> (N, m).
-
-    Each evaluation is one batched call at a point and its forward-difference
-    stencil (steps pointing into the box), so a trial step that is accepted
-    already carries the Jacobian for the next one. Returns the solution and
-    its residuals. It stops when the linear
-    model predicts, or a step achieves, a relative decrease below
-    ``LSQ_RELATIVE_DECREASE``, and when its share of ``budget`` is spent:
-    the work is bounded. The arithmetic of a step is compiled (numba); the
-    residuals are the caller's.
-    """
-    max_evaluations = budget.take()
-    lower = np.asarray(lower, dtype=float)
-    upper = np.asarray(upper, dtype=float)
-
-    def evaluate(x):
-        points, h = _stencil(x, upper, LSQ_STEP)
-        return _linearise(np.asarray(residuals(points), dtype=float), h)
-
-    x = np.minimum(np.maximum(np.asarray(x0, dtype=float), lower), upper)
-    r, jacobian, cost = evaluate(x)
-    evaluations = 1
-    damping = 1e-3
-    while cost > LSQ_EXACT_COST and evaluations < max_evaluations:
-        gradient, normal, held = _normal_equations(jacobian, r, x, lower, upper)
-        if held:
-            break
-        improved = False
-        while evaluations < max_evaluations:
-            move, predicted = _damped_step(normal, gradient, damping)
-            if predicted < LSQ_RELATIVE_DECREASE * cost:
-                budget.spend(evaluations)
-                return x, r
-            candidate = np.minimum(np.maximum(x - move, lower), upper)
-            candidate_r, candidate_jacobian, candidate_cost = evaluate(candidate)
-            evaluations += 1
-            if candidate_cost < cost:
-                improved = True
-                moved = np.max(np.abs(candidate - x))
-                decrease = (cost - candidate_cost) / cost
-                x, r, jacobian, cost = candidate, candidate_r, candidate_jacobian, candidate_cost
-                damping = max(damping / 3.0, 1e-9)
-                break
-            damping *= 4.0
-        if not improved or moved < LSQ_TOLERANCE or decrease < LSQ_RELATIVE_DECREASE:
-            break
-    budget.spend(evaluations)
-    return x, r
 
 
 def _fit_torso(model, points: dict, start: np.ndarray, budget: _Budget) -> np.ndarray:
@@ -604,12 +254,6 @@ def _turn_into_limits(alpha: np.ndarray) -> np.ndarray:
     a2 = nearest(degrees[1], *alpha2_bounds_deg(a1))
     a3 = nearest(degrees[2], *alpha3_bounds_deg(a1, a2))
     return np.radians([a1, a2, a3, degrees[3]])
-
-
-def _torso_rotation(theta: float, rho: float) -> np.ndarray:
-    """The torso frame's orientation in the world, ``Rz(theta) Ry(rho)`` (3, 3)."""
-    ct, st, cr, sr = np.cos(theta), np.sin(theta), np.cos(rho), np.sin(rho)
-    return np.array([[ct * cr, -st, ct * sr], [st * cr, ct, st * sr], [-sr, 0.0, cr]])
 
 
 class _ArmProblem:
