@@ -1,7 +1,7 @@
 """The bounded least squares of :mod:`hrc_drake.human.fit`: Levenberg-Marquardt on a box.
 
 Hand-written rather than ``scipy.optimize.least_squares``: on the same real
-frames, residuals and bounds it reaches the same residuals about 5x faster
+frames, residuals and bounds it reaches the same residuals 7-13x faster
 (``benchmarks/bench_fit.py --real``). Each evaluation is one batched call of
 the caller's residuals at a point and its forward-difference stencil; the
 arithmetic of a step is compiled (numba). A :class:`_Budget` shared by all the
