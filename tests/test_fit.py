@@ -224,3 +224,20 @@ def test_the_work_of_a_fit_is_bounded(monkeypatch):
     monkeypatch.setattr(fit_module, "FIT_EVALUATIONS", 1000)
     fit_configuration(MODEL, keypoints)
     assert len(evaluations) > 8
+
+
+@pytest.mark.parametrize("jumped", ["wrist_left", "head"])
+def test_a_jumping_keypoint_is_left_out_and_its_error_still_reported(jumped):
+    """An arm keypoint's jump refits only its arm, a torso keypoint's the whole body:
+    either way the rest is explained exactly and the jump stays in the errors."""
+    keypoints = MODEL.keypoints(REACHING)
+    keypoints[jumped] = keypoints[jumped] + np.array([0.0, 0.3, 0.2])
+    first, _ = fit_configuration(MODEL, {k: v for k, v in keypoints.items() if k != jumped})
+    fit = fit_module.fit_keypoints(MODEL, keypoints, first, outlier_error=0.15)
+    assert fit.outliers == (jumped,)
+    assert fit.residual < 1e-6
+    assert max(error for name, error in fit.errors.items() if name != jumped) < 1e-6
+    assert fit.errors[jumped] == pytest.approx(np.hypot(0.3, 0.2), abs=1e-6)
+    assert MODEL.is_admissible(fit.configuration)
+    np.testing.assert_allclose(MODEL.keypoints(fit.configuration)["shoulder_left"],
+                               MODEL.keypoints(REACHING)["shoulder_left"], atol=1e-6)
