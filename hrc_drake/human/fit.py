@@ -24,22 +24,39 @@ second fit, and its error still reported.
 
 Cost: the kinematics is written out in closed form for the torso (one
 chain for every keypoint off the forearms) and for an arm in its shoulder
-frame (the keypoints moved there once per fit), vectorised over the
-Levenberg-Marquardt stencil, whose trial step and finite-difference
+frame (the keypoints moved there once per fit), compiled and vectorised over
+the Levenberg-Marquardt stencil, whose trial step and finite-difference
 Jacobian are one batched evaluation. One fit spends at most
-``FIT_EVALUATIONS`` such evaluations in all: a hard bound on the work. Both
-chains are checked against the model's own (``HumanModel.chains``,
-``HumanModel.local_keypoints``) when built, so they are the model's geometry.
+``FIT_EVALUATIONS`` such evaluations in all: a hard bound on the work.
+
+The job is split in three: the chains and the limit coordinates are in
+:mod:`hrc_drake.human.fit_kinematics` (checked against the model's own when
+built), the bounded least squares in :mod:`hrc_drake.human.least_squares`, and
+this module holds the fit itself: seeds, searches, outliers and the public API.
 """
 
+import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
+# The redundant aliases re-export the names this module's users import from it.
+from hrc_drake.human.fit_kinematics import (
+    _arm_chain,
+    _neutral_configuration,
+    _torso_chain,
+    _torso_points,
+    _torso_rotation,
+    _unit_to_angles,
+    arm_unit_from_angles,
+)
+from hrc_drake.human.fit_kinematics import arm_angles_from_unit as arm_angles_from_unit
+from hrc_drake.human.least_squares import LSQ_EVALUATIONS as LSQ_EVALUATIONS
+from hrc_drake.human.least_squares import LSQ_RELATIVE_DECREASE as LSQ_RELATIVE_DECREASE
+from hrc_drake.human.least_squares import LSQ_TOLERANCE as LSQ_TOLERANCE
+from hrc_drake.human.least_squares import _Budget, _least_squares_box
 from hrc_drake.human.limits import (
     ALPHA1_LIMITS_DEG,
-    ALPHA4_LIMITS_DEG,
     ARM_OFFSETS,
     RHO,
     RHO_LIMITS_DEG,
@@ -62,41 +79,50 @@ TORSO_KEYPOINTS = (
     "shoulder_left",
     "shoulder_right",
 )
+
+
 ARM_KEYPOINTS = ("elbow", "wrist", "hand", "handtip")
+
+
 IGNORED_KEYPOINTS = tuple(
     f"{part}_{side}" for part in ("knee", "ankle", "foot") for side in ARM_OFFSETS
 )
 """Leg keypoints the model has no DOF for: not fitted, not in the residual."""
+
+
 MINIMUM_KEYPOINTS = ("shoulder_left", "shoulder_right")
 """Also needed: ``pelvis`` or both hips."""
+
+
 SHOULDERS = tuple(f"shoulder_{side}" for side in ARM_OFFSETS)
+
 
 ARM_GRID = 5
 """Grid points per limit coordinate of the arm's seed search (5^4 seeds, bounds included)."""
+
+
 ARM_SEEDS_REFINED = 4
 """The best seeds of the grid that are refined by least squares."""
+
+
 ARM_EXACT_RMS = 1e-7
 """A fit this close (m) is taken as exact: no further seeds are tried."""
+
+
 ARM_REFIT_RMS = 0.03
 """An arm fit worse than this (m) from the previous fit is tried from the closed-form
 seeds, and worse than this from those, from the grid too."""
+
+
 ARM_TRACKED_REFIT_RMS = 0.08
 """When tracking, an arm is searched again only if the previous fit leaves it worse than
 this (m): a real arm is 2-4 cm off the model's (measured on the real recordings), a
 wrong basin tens of centimetres."""
-LSQ_EVALUATIONS = 40
-"""Most batched residual evaluations of one least-squares refinement."""
+
+
 FIT_EVALUATIONS = 160
 """Most batched residual evaluations of one whole fit (torso, arms, all seeds): a hard
 bound on the work; a search that runs out keeps the best fit found so far."""
-LSQ_STEP = 1e-7
-"""Forward-difference step of the Jacobian."""
-LSQ_EXACT_COST = 1e-24
-"""A sum of squared errors (m^2) this small is exact: the refinement stops."""
-LSQ_TOLERANCE = 1e-6
-"""The refinement stops when a step moves no coordinate further than this..."""
-LSQ_RELATIVE_DECREASE = 1e-3
-"""... or lowers the cost by less than this fraction."""
 
 
 class FitError(ValueError):
@@ -109,177 +135,6 @@ def _grid_seeds(points_per_axis: int) -> np.ndarray:
 
 
 _ARM_SEEDS = _grid_seeds(ARM_GRID)
-
-
-def _rotate(points: np.ndarray, axis: int, angle: np.ndarray) -> np.ndarray:
-    """Points (N, k, 3) rotated about a coordinate axis by per-batch angles (N,)."""
-    i, j = (axis + 1) % 3, (axis + 2) % 3
-    c = np.cos(angle)[:, None]
-    s = np.sin(angle)[:, None]
-    rotated = points.copy()
-    rotated[..., i] = c * points[..., i] - s * points[..., j]
-    rotated[..., j] = s * points[..., i] + c * points[..., j]
-    return rotated
-
-
-def _check_joint(joint, axis: int, dof: int, sign: float, angle_offset: float = 0.0) -> None:
-    if (joint.axis, joint.dof, joint.sign, joint.angle_offset) != (axis, dof, sign, angle_offset):
-        raise ValueError(f"the fit's kinematics does not match the model's joint {joint}")
-
-
-class _TorsoChain:
-    """World positions of the keypoints off the forearms as a function of (x, y, theta, rho).
-
-    A point of a frame carried by the torso (the shoulders too: their
-    keypoint is the arm chain's origin, which the arm's angles do not move)
-    is expressed once in the torso frame; the torso joint and the base pose
-    are then applied per call in closed form.
-    ``index[name]`` is the keypoint's row in the result.
-    """
-
-    def __init__(self, model):
-        neutral = _neutral_configuration()
-        self.index = {}
-        local, on_torso, offsets = [], [], []
-        for name, (frame, position) in model.local_keypoints.items():
-            chain = model.chains[frame]
-            if frame.startswith("forearm"):
-                continue
-            if any(joint.dof in range(4, CONFIGURATION_SIZE) for joint in chain[:-1]):
-                if np.any(np.asarray(position)):
-                    raise ValueError(f"keypoint {name!r} moves with an arm: not a torso keypoint")
-            point = np.asarray(position, dtype=float)
-            if chain:
-                torso = chain[-1]
-                _check_joint(torso, axis=1, dof=RHO, sign=1.0)
-                for joint in chain[:-1]:
-                    angle = np.array([joint.sign * neutral[joint.dof] + joint.angle_offset])
-                    point = _rotate(point[None, None], joint.axis, angle)[0, 0] + joint.offset
-                offsets.append(torso.offset)
-            else:
-                offsets.append((0.0, 0.0, 0.0))
-            self.index[name] = len(local)
-            local.append(point)
-            on_torso.append(bool(chain))
-        self.local = np.array(local)
-        self.on_torso = np.array(on_torso, dtype=float)
-        self.offsets = np.array(offsets, dtype=float)
-
-    def rows(self, names) -> np.ndarray:
-        return np.array([self.index[name] for name in names], dtype=int)
-
-    def __call__(self, q: np.ndarray) -> np.ndarray:
-        """Positions (N, k, 3) for torso coordinates q (N, 4) = (x, y, theta, rho)."""
-        rho = q[:, 3:4] * self.on_torso
-        c, s = np.cos(rho), np.sin(rho)
-        lx, ly, lz = self.local.T
-        bx = c * lx + s * lz + self.offsets[:, 0]
-        by = ly + self.offsets[:, 1]
-        bz = c * lz - s * lx + self.offsets[:, 2]
-        ct, st = np.cos(q[:, 2:3]), np.sin(q[:, 2:3])
-        return np.stack([ct * bx - st * by + q[:, 0:1], st * bx + ct * by + q[:, 1:2], bz], axis=-1)
-
-
-class _ArmChain:
-    """One arm's keypoints in its shoulder frame as a function of the arm's four angles.
-
-    The shoulder frame is the torso frame moved to the shoulder joint and,
-    for the left arm, mirrored in the sagittal plane (y -> -y), which turns
-    the left arm's chain into the right arm's: ``Rx(-a1) Ry(-a2) Rz(a3)``
-    then the elbow ``Ry(a4 - 180 deg)`` (see :mod:`hrc_drake.human.model`).
-    The elbow and the arm's keypoints lie on the limbs' long axes, so a
-    keypoint is ``elbow_z * E - z * F`` with ``E`` the upper arm's axis and
-    ``F`` the forearm's direction, written out in closed form.
-    """
-
-    def __init__(self, model, side: str, names):
-        offset = ARM_OFFSETS[side]
-        mirror = 1.0 if side == "right" else -1.0
-        rotation, flexion, abduction, _ = model.chains[f"upper_arm_{side}"]
-        elbow = model.chains[f"forearm_{side}"][0]
-        _check_joint(rotation, axis=2, dof=offset + 2, sign=mirror)
-        _check_joint(flexion, axis=1, dof=offset + 1, sign=-1.0)
-        _check_joint(abduction, axis=0, dof=offset, sign=-mirror)
-        _check_joint(elbow, axis=1, dof=offset + 3, sign=1.0, angle_offset=-np.pi)
-        if any(np.any(np.asarray(joint.offset)) for joint in (rotation, flexion)):
-            raise ValueError("the fit's arm kinematics needs the shoulder's axes to intersect")
-        if np.any(np.asarray(elbow.offset)[:2]):
-            raise ValueError("the fit's arm kinematics needs the elbow on the upper arm's axis")
-        self.mirror = np.array([1.0, mirror, 1.0])
-        self.elbow_z = float(elbow.offset[2])
-        axial = []
-        for name in names:
-            frame, position = model.local_keypoints[name]
-            if frame != f"forearm_{side}" or np.any(np.asarray(position)[:2]):
-                raise ValueError(f"arm keypoint {name!r} must lie on the forearm's axis")
-            axial.append(position[2])
-        self.axial = np.array(axial)[None, :, None]
-
-    def same_points(self, other: "_ArmChain") -> bool:
-        """Whether ``other`` gives the same positions (the other arm, the same keypoints)."""
-        return self.elbow_z == other.elbow_z and np.array_equal(self.axial, other.axial)
-
-    def __call__(self, alpha: np.ndarray) -> np.ndarray:
-        """Positions (N, k, 3) in the shoulder frame for arm angles alpha (4, N) (rad)."""
-        c1, c2, c3, c4 = np.cos(alpha)
-        s1, s2, s3, s4 = np.sin(alpha)
-        upper_axis = np.stack([-s2, s1 * c2, c1 * c2], axis=-1)  # Rx(-a1) Ry(-a2) e_z
-        x, y, z = c3 * s4, s3 * s4, c4  # Rz(a3) (sin a4, 0, cos a4)
-        x, z = c2 * x - s2 * z, s2 * x + c2 * z  # Ry(-a2)
-        forearm = np.stack([x, c1 * y + s1 * z, c1 * z - s1 * y], axis=-1)  # Rx(-a1)
-        return self.elbow_z * upper_axis[:, None] - forearm[:, None] * self.axial
-
-
-@lru_cache(maxsize=16)
-def _torso_chain(model) -> _TorsoChain:
-    return _TorsoChain(model)
-
-
-@lru_cache(maxsize=64)
-def _arm_chain(model, side: str, names: tuple) -> _ArmChain:
-    return _ArmChain(model, side, names)
-
-
-def _unit_to_angles(u: np.ndarray) -> np.ndarray:
-    """Arm angles (4, N) in radians from limit coordinates u (N, 4)."""
-    u1, u2, u3, u4 = u.T
-    a1 = ALPHA1_LIMITS_DEG[0] + u1 * (ALPHA1_LIMITS_DEG[1] - ALPHA1_LIMITS_DEG[0])
-    lo2, hi2 = alpha2_bounds_deg(a1)
-    a2 = lo2 + u2 * (hi2 - lo2)
-    lo3, hi3 = alpha3_bounds_deg(a1, a2)
-    a3 = lo3 + u3 * (hi3 - lo3)
-    a4 = ALPHA4_LIMITS_DEG[0] + u4 * (ALPHA4_LIMITS_DEG[1] - ALPHA4_LIMITS_DEG[0])
-    return np.radians(np.array([a1, a2, a3, a4]))
-
-
-def arm_angles_from_unit(u: np.ndarray) -> np.ndarray:
-    """Arm angles (N, 4) in radians from limit coordinates u (N, 4) in [0, 1]."""
-    return _unit_to_angles(np.atleast_2d(np.asarray(u, dtype=float))).T
-
-
-def arm_unit_from_angles(alpha: np.ndarray) -> np.ndarray:
-    """The inverse of :func:`arm_angles_from_unit` for one arm (4,), clipped into [0, 1]."""
-    a1, a2, a3, a4 = (float(value) for value in np.degrees(alpha))
-
-    def unit(value, low, high):
-        return min(max((value - float(low)) / (float(high) - float(low)), 0.0), 1.0)
-
-    u1 = unit(a1, *ALPHA1_LIMITS_DEG)
-    a1 = ALPHA1_LIMITS_DEG[0] + u1 * (ALPHA1_LIMITS_DEG[1] - ALPHA1_LIMITS_DEG[0])
-    lo2, hi2 = alpha2_bounds_deg(a1)
-    u2 = unit(a2, lo2, hi2)
-    a2 = float(lo2) + u2 * float(hi2 - lo2)
-    u3 = unit(a3, *alpha3_bounds_deg(a1, a2))
-    u4 = unit(a4, *ALPHA4_LIMITS_DEG)
-    return np.array([u1, u2, u3, u4])
-
-
-def _neutral_configuration() -> np.ndarray:
-    """Arms hanging straight (a = 0, a4 = 180 deg), torso upright."""
-    p = np.zeros(CONFIGURATION_SIZE)
-    for offset in ARM_OFFSETS.values():
-        p[offset + 3] = np.radians(ALPHA4_LIMITS_DEG[1])
-    return p
 
 
 def _check_keypoints(model, keypoints: dict) -> dict:
@@ -332,91 +187,15 @@ def _torso_start(model, points: dict, initial) -> np.ndarray:
     return np.array([pivot[0], pivot[1], theta, rho])
 
 
-class _Budget:
-    """Residual evaluations left for one fit, shared by all its refinements."""
-
-    def __init__(self, evaluations: int):
-        self.left = evaluations
-
-    def take(self) -> int:
-        """The evaluations the next refinement may use (at least its starting point)."""
-        return max(1, min(LSQ_EVALUATIONS, self.left))
-
-    def spend(self, evaluations: int) -> None:
-        self.left -= evaluations
-
-
-def _least_squares_box(residuals, x0, lower, upper, budget: _Budget):
-    """Levenberg-Marquardt on a box, projected; ``residuals`` maps (N, n) -> (N, m).
-
-    Each evaluation is one batched call at a point and its forward-difference
-    stencil (steps pointing into the box), so a trial step that is accepted
-    already carries the Jacobian for the next one. Returns the solution and
-    its residuals. It stops when the linear
-    model predicts, or a step achieves, a relative decrease below
-    ``LSQ_RELATIVE_DECREASE``, and when its share of ``budget`` is spent:
-    the work is bounded.
-    """
-    max_evaluations = budget.take()
-    n = np.size(x0)
-    identity = np.eye(n)
-
-    def evaluate(x):
-        h = np.where(x + LSQ_STEP <= upper, LSQ_STEP, -LSQ_STEP)
-        values = residuals(np.vstack([x, x + identity * h]))
-        r = values[0]
-        return r, (values[1:] - r).T / h, float(r @ r)
-
-    x = np.clip(np.asarray(x0, dtype=float), lower, upper)
-    r, jacobian, cost = evaluate(x)
-    evaluations = 1
-    damping = 1e-3
-    while cost > LSQ_EXACT_COST and evaluations < max_evaluations:
-        gradient = jacobian.T @ r
-        normal = jacobian.T @ jacobian
-        # Variables on a bound that the gradient pushes outwards stay there
-        # (a projected step would stall on them).
-        blocked = ((x <= lower) & (gradient > 0.0)) | ((x >= upper) & (gradient < 0.0))
-        if blocked.any():
-            if blocked.all():
-                break
-            gradient[blocked] = 0.0
-            normal[blocked] = 0.0
-            normal[:, blocked] = 0.0
-            normal[blocked, blocked] = 1.0
-        scale = np.diag(normal.diagonal() + 1e-9)
-        improved = False
-        while evaluations < max_evaluations:
-            move = np.linalg.solve(normal + damping * scale, gradient)
-            predicted = 2.0 * move @ gradient - move @ normal @ move
-            if predicted < LSQ_RELATIVE_DECREASE * cost:
-                budget.spend(evaluations)
-                return x, r
-            candidate = np.clip(x - move, lower, upper)
-            candidate_r, candidate_jacobian, candidate_cost = evaluate(candidate)
-            evaluations += 1
-            if candidate_cost < cost:
-                improved = True
-                moved = np.max(np.abs(candidate - x))
-                decrease = (cost - candidate_cost) / cost
-                x, r, jacobian, cost = candidate, candidate_r, candidate_jacobian, candidate_cost
-                damping = max(damping / 3.0, 1e-9)
-                break
-            damping *= 4.0
-        if not improved or moved < LSQ_TOLERANCE or decrease < LSQ_RELATIVE_DECREASE:
-            break
-    budget.spend(evaluations)
-    return x, r
-
-
 def _fit_torso(model, points: dict, start: np.ndarray, budget: _Budget) -> np.ndarray:
     names = tuple(name for name in TORSO_KEYPOINTS if name in points)
     chain = _torso_chain(model)
     rows = chain.rows(names)
+    local, on_torso, offsets = chain.local[rows], chain.on_torso[rows], chain.offsets[rows]
     targets = np.array([points[name] for name in names]).ravel()
 
     def residuals(q_batch):
-        return chain(q_batch)[:, rows].reshape(len(q_batch), -1) - targets
+        return _torso_points(q_batch, local, on_torso, offsets).reshape(len(q_batch), -1) - targets
 
     rho_low, rho_high = np.radians(RHO_LIMITS_DEG)
     lower = np.array([-np.inf, -np.inf, -np.inf, rho_low])
@@ -426,32 +205,35 @@ def _fit_torso(model, points: dict, start: np.ndarray, budget: _Budget) -> np.nd
     return torso
 
 
-def _axis_rotation(axis: int, angle: float) -> np.ndarray:
-    return _rotate(np.eye(3)[None], axis, np.array([angle]))[0].T
-
-
 def _arm_closed_form(upper: np.ndarray, forearm) -> list:
     """Arm angles (both shoulder branches) from the upper arm and forearm directions.
 
     Directions in the shoulder frame of :class:`_ArmChain`, where the upper
     arm points along ``Rx(-a1) Ry(-a2) (0, 0, -1)`` and the forearm along
     ``Rx(-a1) Ry(-a2) Rz(a3) (sin a4, 0, cos a4)``: exact for exact keypoints,
-    seeds for the least squares otherwise.
+    seeds for the least squares otherwise. Scalar arithmetic (``math``): it runs
+    in the tracking loop, where numpy's per-call cost would dominate.
     """
-    if np.linalg.norm(upper) < 1e-9:
+    ux, uy, uz = (float(value) for value in upper)
+    norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if norm < 1e-9:
         return []
-    upper = upper / np.linalg.norm(upper)
+    ux, uy, uz = ux / norm, uy / norm, uz / norm
     seeds = []
-    flexion = np.arcsin(np.clip(upper[0], -1.0, 1.0))
-    for a2 in (flexion, np.pi - flexion):
-        c2 = np.cos(a2)
-        a1 = np.arctan2(-upper[1] / c2, -upper[2] / c2) if abs(c2) > 1e-9 else 0.0
-        a3, a4 = 0.0, np.pi
+    flexion = math.asin(min(max(ux, -1.0), 1.0))
+    for a2 in (flexion, math.pi - flexion):
+        c2, s2 = math.cos(a2), math.sin(a2)
+        a1 = math.atan2(-uy / c2, -uz / c2) if abs(c2) > 1e-9 else 0.0
+        a3, a4 = 0.0, math.pi
         if forearm is not None and np.linalg.norm(forearm) > 1e-9:
-            local = _axis_rotation(1, a2) @ _axis_rotation(0, a1) @ forearm
-            local /= np.linalg.norm(local)
-            a4 = np.arccos(np.clip(local[2], -1.0, 1.0))
-            a3 = np.arctan2(local[1], local[0]) if np.hypot(local[0], local[1]) > 1e-9 else 0.0
+            fx, fy, fz = (float(value) for value in forearm)
+            c1, s1 = math.cos(a1), math.sin(a1)
+            fy, fz = c1 * fy - s1 * fz, s1 * fy + c1 * fz  # Rx(a1)
+            fx, fz = c2 * fx + s2 * fz, c2 * fz - s2 * fx  # Ry(a2)
+            norm_local = math.sqrt(fx * fx + fy * fy + fz * fz)
+            fx, fy, fz = fx / norm_local, fy / norm_local, fz / norm_local
+            a4 = math.acos(min(max(fz, -1.0), 1.0))
+            a3 = math.atan2(fy, fx) if math.hypot(fx, fy) > 1e-9 else 0.0
         seeds.append(_turn_into_limits(np.array([a1, a2, a3, a4])))
     return seeds
 
@@ -462,24 +244,16 @@ def _turn_into_limits(alpha: np.ndarray) -> np.ndarray:
     The limits of a3 reach past 180 deg (up to 186 deg at a1 = 160 deg), so
     an angle wrapped into (-180, 180] deg can be the right pose outside them.
     """
-    degrees = np.degrees(np.angle(np.exp(1j * alpha)))
-    turns = np.array([-360.0, 0.0, 360.0])
+    degrees = [math.degrees(math.atan2(math.sin(value), math.cos(value))) for value in alpha]
 
     def nearest(value, low, high):
-        candidates = value + turns
-        outside = np.maximum(low - candidates, 0.0) + np.maximum(candidates - high, 0.0)
-        return candidates[np.argmin(outside)]
+        candidates = (value - 360.0, value, value + 360.0)
+        return min(candidates, key=lambda c: max(low - c, 0.0) + max(c - high, 0.0))
 
     a1 = nearest(degrees[0], *ALPHA1_LIMITS_DEG)
     a2 = nearest(degrees[1], *alpha2_bounds_deg(a1))
     a3 = nearest(degrees[2], *alpha3_bounds_deg(a1, a2))
     return np.radians([a1, a2, a3, degrees[3]])
-
-
-def _torso_rotation(theta: float, rho: float) -> np.ndarray:
-    """The torso frame's orientation in the world, ``Rz(theta) Ry(rho)`` (3, 3)."""
-    ct, st, cr, sr = np.cos(theta), np.sin(theta), np.cos(rho), np.sin(rho)
-    return np.array([[ct * cr, -st, ct * sr], [st * cr, ct, st * sr], [-sr, 0.0, cr]])
 
 
 class _ArmProblem:
@@ -561,8 +335,21 @@ def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget,
     return best_u, best_cost
 
 
+def _arm_problems(model, points: dict, p: np.ndarray) -> list:
+    """The arms with keypoints, moved into their shoulder frames at the torso of ``p``."""
+    torso_rotation = _torso_rotation(p[THETA], p[RHO])
+    chain = _torso_chain(model)
+    shoulders = chain(p[None, :4], chain.rows(SHOULDERS))[0]
+    problems = []
+    for side, shoulder in zip(ARM_OFFSETS, shoulders, strict=True):
+        names = tuple(f"{part}_{side}" for part in ARM_KEYPOINTS if f"{part}_{side}" in points)
+        if names:
+            problems.append(_ArmProblem(model, side, names, shoulder, torso_rotation, points))
+    return problems
+
+
 def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> tuple:
-    """Both arms' angles with the torso of ``p`` held fixed: p, their cost, the names used.
+    """Both arms' angles with the torso of ``p`` held fixed: p and the arms' problems.
 
     Seeds, each tried only while the fit is still poor: the previous fit
     (tracking; both arms in one least squares), the two closed-form
@@ -570,16 +357,9 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
     arm's shoulder frame once, so the least squares runs on the arm's own
     short chain. An arm without keypoints keeps its angles from ``p``.
     """
-    torso_rotation = _torso_rotation(p[THETA], p[RHO])
-    chain = _torso_chain(model)
-    shoulders = chain(p[None, :4])[0][chain.rows(SHOULDERS)]
-    problems = []
-    for side, shoulder in zip(ARM_OFFSETS, shoulders, strict=True):
-        names = tuple(f"{part}_{side}" for part in ARM_KEYPOINTS if f"{part}_{side}" in points)
-        if names:
-            problems.append(_ArmProblem(model, side, names, shoulder, torso_rotation, points))
+    problems = _arm_problems(model, points, p)
     if not problems:
-        return p, 0.0, set()
+        return p, problems
     if initial is not None:  # tracking: the previous fit is almost always the right basin
         starts = [
             arm_unit_from_angles(initial[ARM_OFFSETS[problem.side] :][:4]) for problem in problems
@@ -588,15 +368,13 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
     else:
         fits = [(None, np.inf)] * len(problems)
     p = p.copy()
-    cost = 0.0
     for problem, (u, arm_cost) in zip(problems, fits, strict=True):
         refit = ARM_REFIT_RMS if initial is None else ARM_TRACKED_REFIT_RMS
         if arm_cost > len(problem.names) * refit**2:
             u, arm_cost = _search_arm(problem, u, arm_cost, budget, grid=initial is None)
         offset = ARM_OFFSETS[problem.side]
         p[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
-        cost += arm_cost
-    return p, cost, {name for problem in problems for name in problem.names}
+    return p, problems
 
 
 @dataclass(frozen=True)
@@ -615,42 +393,38 @@ class FitResult:
         return max(self.errors.values(), default=0.0)
 
 
-def _fit(model, points: dict, initial) -> tuple[np.ndarray, float]:
-    """The fit of ``points`` (checked, at least the minimum): p and its RMS residual."""
+def _fit(model, points: dict, initial) -> tuple[np.ndarray, float, dict]:
+    """The fit of ``points`` (checked, at least the minimum): p, its RMS residual and the
+    error of each keypoint."""
     p = _neutral_configuration() if initial is None else initial.copy()
     budget = _Budget(FIT_EVALUATIONS)
     p[:4] = _fit_torso(model, points, _torso_start(model, points, initial), budget)
-    p, arms_cost, arm_names = _fit_arms(model, points, p, initial, budget)
+    p, problems = _fit_arms(model, points, p, initial, budget)
     # The arm angles come from the limit coordinates: admissible, so
-    # projecting them again only rounds and their errors are the fits' costs.
+    # projecting them again only rounds.
     p = model.project_to_limits(p)
-    chain = _torso_chain(model)
-    body = [name for name in points if name not in arm_names]
-    fitted = chain(p[None, :4])[0][chain.rows(body)]
-    targets = np.array([points[name] for name in body])
-    cost = arms_cost + float(np.sum((fitted - targets) ** 2))
-    return p, float(np.sqrt(cost / len(points)))
+    errors = _keypoint_errors(model, points, p, problems)
+    residual = float(np.sqrt(np.mean(np.square(list(errors.values())))))
+    return p, residual, errors
 
 
-def _keypoint_errors(model, points: dict, p: np.ndarray) -> dict:
-    """Distance (m) between each given keypoint and the model's at ``p``."""
-    chain = _torso_chain(model)
-    arm_names = {f"{part}_{side}" for part in ARM_KEYPOINTS for side in ARM_OFFSETS}
+def _keypoint_errors(model, points: dict, p: np.ndarray, problems=None) -> dict:
+    """Distance (m) between each given keypoint and the model's at ``p``; ``problems``: the
+    arms' (:func:`_arm_problems`) at the torso of ``p``, when already built."""
+    if problems is None:
+        problems = _arm_problems(model, points, p)
+    arm_names = {name for problem in problems for name in problem.names}
     body = [name for name in points if name not in arm_names]
     errors = {}
     if body:
-        fitted = chain(p[None, :4])[0][chain.rows(body)]
+        chain = _torso_chain(model)
+        fitted = chain(p[None, :4], chain.rows(body))[0]
         targets = np.array([points[name] for name in body])
         errors.update(zip(body, np.linalg.norm(fitted - targets, axis=1).tolist(), strict=True))
-    torso_rotation = _torso_rotation(p[THETA], p[RHO])
-    shoulders = chain(p[None, :4])[0][chain.rows(SHOULDERS)]
-    for side, shoulder in zip(ARM_OFFSETS, shoulders, strict=True):
-        names = tuple(f"{part}_{side}" for part in ARM_KEYPOINTS if f"{part}_{side}" in points)
-        if names:
-            problem = _ArmProblem(model, side, names, shoulder, torso_rotation, points)
-            offset = ARM_OFFSETS[side]
-            arm = problem.chain(p[offset : offset + 4].reshape(4, 1))[0] - problem.targets
-            errors.update(zip(names, np.linalg.norm(arm, axis=1).tolist(), strict=True))
+    for problem in problems:
+        offset = ARM_OFFSETS[problem.side]
+        arm = problem.chain(p[offset : offset + 4].reshape(4, 1))[0] - problem.targets
+        errors.update(zip(problem.names, np.linalg.norm(arm, axis=1).tolist(), strict=True))
     return errors
 
 
@@ -666,6 +440,30 @@ def _check_fit_inputs(model, keypoints: dict, initial):
     return points, initial
 
 
+def _refit_without(model, rest: dict, p: np.ndarray, left_out: str) -> tuple[np.ndarray, float]:
+    """The fit of ``rest`` (the keypoints of ``p``'s fit but ``left_out``), warm from ``p``,
+    and its RMS residual. An arm keypoint left out changes only its arm's least squares,
+    so the torso and the other arm are kept from ``p``; any other is fitted again in full."""
+    part, _, side = left_out.rpartition("_")
+    if part not in ARM_KEYPOINTS or side not in ARM_OFFSETS:
+        refit, residual, _ = _fit(model, rest, p)
+        return refit, residual
+    problems = _arm_problems(model, rest, p)
+    refit = p.copy()
+    budget = _Budget(FIT_EVALUATIONS)
+    offset = ARM_OFFSETS[side]
+    for problem in problems:
+        if problem.side == side:
+            start = arm_unit_from_angles(p[offset : offset + 4])
+            [(u, cost)] = _refine_arms([problem], [start], budget)
+            if cost > len(problem.names) * ARM_TRACKED_REFIT_RMS**2:
+                u, cost = _search_arm(problem, u, cost, budget, grid=False)
+            refit[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
+    refit = model.project_to_limits(refit)
+    errors = _keypoint_errors(model, rest, refit, problems)
+    return refit, float(np.sqrt(np.mean(np.square(list(errors.values())))))
+
+
 def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> FitResult:
     """The fit of :func:`fit_configuration`, with each keypoint's error.
 
@@ -676,8 +474,7 @@ def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> F
     occupancy grown by :attr:`FitResult.max_error` still covers the jump.
     """
     points, initial = _check_fit_inputs(model, keypoints, initial)
-    p, residual = _fit(model, points, initial)
-    errors = _keypoint_errors(model, points, p)
+    p, residual, errors = _fit(model, points, initial)
     if outlier_error is None or len(points) <= len(MINIMUM_KEYPOINTS) + 2:
         return FitResult(p, residual, errors)
     worst = max(errors, key=errors.get)
@@ -686,7 +483,7 @@ def fit_keypoints(model, keypoints: dict, initial=None, outlier_error=None) -> F
     rest = {name: point for name, point in points.items() if name != worst}
     if "pelvis" not in rest and not {"hip_left", "hip_right"} <= rest.keys():
         return FitResult(p, residual, errors)
-    refit, refit_residual = _fit(model, rest, p)
+    refit, refit_residual = _refit_without(model, rest, p, worst)
     before = np.sqrt(np.mean([errors[name] ** 2 for name in rest]))
     if refit_residual >= before:
         return FitResult(p, residual, errors)
@@ -706,4 +503,5 @@ def fit_configuration(model, keypoints: dict, initial=None) -> tuple[np.ndarray,
     distance (m) between the given upper-body keypoints and the model's at ``p``.
     """
     points, initial = _check_fit_inputs(model, keypoints, initial)
-    return _fit(model, points, initial)
+    p, residual, _ = _fit(model, points, initial)
+    return p, residual
