@@ -38,7 +38,11 @@ from hrc_drake.safety.config import SEMANTICS
 from hrc_drake.safety.distance import as_vertices
 from hrc_drake.safety.lp import SOLVERS, ClpScalingLp
 from hrc_drake.safety.scaling import ScalingResult
-from hrc_drake.safety.separation import certify_motion, nearest_free_distance
+from hrc_drake.safety.separation import (
+    certify_motion,
+    nearest_free_distance,
+    step_constraints,
+)
 
 #: Index of the static obstacles' group in `SlicedObstacles.group`.
 STATIC = -1
@@ -89,6 +93,12 @@ class SlicedObstacles:
         for k in (*range(len(slices)), STATIC):
             where = np.flatnonzero(self.group == k)
             self.ranges[k] = (int(where[0]), int(where[-1]) + 1) if where.size else (0, 0)
+        if not self.per_slice:  # nobody in the cell: no slice constrains the motion
+            self.times = np.zeros(0)
+        #: Each slice's [begin, end) as arrays, for the kernel.
+        self.slice_ranges = tuple(
+            np.array([self.ranges[k][i] for k in range(self.times.size)], dtype=np.int64)
+            for i in (0, 1))
 
 
 class MotionCertifier:
@@ -142,38 +152,10 @@ class MotionCertifier:
         return self.certify(now, tau, ends, applied, pending, command, obstacles, rise)
 
     def _constraints(self, now: float, obstacles: SlicedObstacles, profile: StopProfile):
-        """The constraints of this step as arrays for `certify_motion`: polytope ranges,
-        period ranges, rest-only flags. The slices the motion may touch (for keep_out the
-        last one over the whole motion), rest after the last slice (nothing is known
-        beyond it), and the static cell over the whole motion."""
-        times, ranges = obstacles.times, obstacles.ranges
-        begin, end, start, stop, rest = [], [], [], [], []
-        if times.size and obstacles.per_slice:  # nobody in the cell: no slice constrains
-            steps = np.floor((times - now) / self.period).astype(np.int64).tolist()
-            if self.semantics == "keep_out":
-                chosen = [(times.size - 1, 0)]
-            else:
-                chosen = [(k, 0 if k == 0 or steps[k - 1] < 0 else steps[k - 1])
-                          for k in range(times.size) if steps[k] >= 0]
-            for k, first_step in chosen:
-                begin.append(ranges[k][0])
-                end.append(ranges[k][1])
-                start.append(first_step)
-                stop.append(steps[k])
-                rest.append(False)
-            begin.append(0)
-            end.append(0)
-            start.append(max(steps[-1], 0))
-            stop.append(profile.max_steps)
-            rest.append(True)
-        begin.append(ranges[STATIC][0])
-        end.append(ranges[STATIC][1])
-        start.append(0)
-        stop.append(profile.max_steps)
-        rest.append(False)
-        as_int = np.array
-        return (as_int(begin, np.int64), as_int(end, np.int64), as_int(start, np.int64),
-                as_int(stop, np.int64), np.array(rest))
+        """The constraints of this step as arrays for `certify_motion` (`step_constraints`)."""
+        return step_constraints(obstacles.times, now, self.period,
+                                self.semantics == "keep_out", *obstacles.slice_ranges,
+                                *obstacles.ranges[STATIC], profile.max_steps)
 
     def certify(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
                 command: float, obstacles: SlicedObstacles, rise: float = np.inf,

@@ -76,6 +76,38 @@ def first_violation(ends, i, m, clearance, samples, first, pad, block, limit):
 
 
 @njit(cache=True)
+def step_constraints(times, now, period, keep_out, slice_begin, slice_end, static_begin,
+                     static_end, max_steps):
+    """The constraints of one step for `certify_motion`: (polytope begin, end, first period,
+    last period, rest only) arrays. The slices the motion may touch (each from the period
+    holding the previous slice's time; for keep_out only the last, over all the motion),
+    rest from the period holding the last slice's time (nothing is known beyond it), and
+    the static cell over the whole motion. No slices (nobody in the cell): the cell only."""
+    count = times.shape[0]
+    size = (count + 2) if count else 1
+    begin = np.zeros(size, np.int64)
+    end = np.zeros(size, np.int64)
+    start = np.zeros(size, np.int64)
+    stop = np.zeros(size, np.int64)
+    rest = np.zeros(size, np.bool_)
+    c = 0
+    if count:
+        previous = -1
+        for k in range(count):
+            steps = int(np.floor((times[k] - now) / period))
+            if (keep_out and k == count - 1) or (not keep_out and steps >= 0):
+                begin[c], end[c], stop[c] = slice_begin[k], slice_end[k], steps
+                start[c] = 0 if keep_out or k == 0 or previous < 0 else previous
+                c += 1
+            previous = steps
+        start[c], stop[c], rest[c] = max(previous, 0), max_steps, True
+        c += 1
+    begin[c], end[c], stop[c] = static_begin, static_end, max_steps
+    c += 1
+    return begin[:c], end[:c], start[:c], stop[:c], rest[:c]
+
+
+@njit(cache=True)
 def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset,
                    vertices, starts, sizes, low, high,
                    c_begin, c_end, c_start, c_stop, c_rest,
