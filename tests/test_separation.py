@@ -47,6 +47,9 @@ def test_first_violation_is_the_first_sample_breaking_a_slack():
         d, found = first_violation(ends, 0, m, clearance, samples, 0, pad, block, 60)
         dist, x = segment_hull_separation(ends[0], ends[1], block)
         assert d == dist
+        if dist <= 0.0:  # touching: no separating direction, every sample violates
+            assert found == 0
+            continue
         n = -x / np.linalg.norm(x)
         top = (block @ n).max()
         expected = 60
