@@ -11,6 +11,13 @@ import numpy as np
 from matplotlib.figure import Figure
 
 
+def paper_threshold(scenario) -> float | None:
+    """The hysteresis threshold to draw on the minimum distance: the paper's rows release at
+    it; the certified law's hysteresis is a clearance margin on a restart instead (None)."""
+    safety = scenario.safety
+    return safety.hysteresis_threshold if safety.rows == "paper" else None
+
+
 def plot_scaling_distance(log: dict, path: Path, hysteresis_threshold: float | None = None) -> Path:
     """Speed scaling (commanded and applied) and minimum distance over time."""
     figure = Figure(figsize=(9, 3.8), dpi=110)

@@ -38,7 +38,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrc_drake.irc5.client import Irc5ClientConfig
 from hrc_drake.paths import model_file
-from hrc_drake.plots import plot_scaling_distance, plot_tcp_speed
+from hrc_drake.plots import paper_threshold, plot_scaling_distance, plot_tcp_speed
 from hrc_drake.realtime import (
     STEP_GATE,
     SWITCH_INTERVAL,
@@ -256,7 +256,7 @@ def write_deployment_outputs(scenario: Scenario, result: dict, output: Path) -> 
     paths = [csv_path]
     if len(log["time"]):
         paths.append(plot_scaling_distance(
-            log, output / "fig9_scaling_distance.png", scenario.safety.hysteresis_threshold))
+            log, output / "fig9_scaling_distance.png", paper_threshold(scenario)))
         paths.append(plot_tcp_speed(log, output / "fig9_tcp_speed.png"))
     summary_path = output / "summary.json"
     summary_path.write_text(json.dumps(result["summary"], indent=2) + "\n")

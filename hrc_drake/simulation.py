@@ -22,7 +22,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
 from hrc_drake.human.limbs import limb_vertices_many
-from hrc_drake.plots import plot_scaling_distance, plot_tcp_speed
+from hrc_drake.plots import paper_threshold, plot_scaling_distance, plot_tcp_speed
 from hrc_drake.replay import write_replay_html
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
@@ -165,7 +165,7 @@ def write_outputs(scenario: Scenario, result: RunResult, output: Path) -> dict:
     paths = {
         "log": write_log_csv(output / "log.csv", result.log),
         "scaling_distance": plot_scaling_distance(
-            result.log, output / "fig9_scaling_distance.png", scenario.safety.hysteresis_threshold
+            result.log, output / "fig9_scaling_distance.png", paper_threshold(scenario)
         ),
         "tcp_speed": plot_tcp_speed(result.log, output / "fig9_tcp_speed.png"),
         "replay": write_replay_html(

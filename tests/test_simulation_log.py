@@ -112,3 +112,13 @@ def test_plots_are_written(tmp_path):
         plot_tcp_speed(log, tmp_path / "b.png"),
     ):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_hysteresis_line_is_drawn_only_for_the_papers_rows():
+    from hrc_drake.plots import paper_threshold
+    from hrc_drake.scenario import load_scenario
+
+    scenario = load_scenario()
+    assert paper_threshold(scenario) is None  # the certified law: a margin on restarts
+    scenario.safety.rows, scenario.safety.semantics = "paper", "keep_out"
+    assert paper_threshold(scenario) == scenario.safety.hysteresis_threshold
