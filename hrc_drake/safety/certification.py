@@ -217,13 +217,14 @@ class MotionCertifier:
                        profile.final_override(upper), bounds, pair_segment, pair_polytope,
                        exact)
         # Each bound on the override x as a row on the command: delta <= b.
-        rows = np.where(bounds >= profile.hi, np.inf,
-                        np.where(bounds >= profile.lo, bounds, -np.inf))
+        rows = np.array([profile.command_bound(b) for b in bounds.tolist()])
         delta, status = self._solve(rows, upper)
-        last = obstacles.ranges.get(obstacles.times.size - 1, obstacles.ranges[STATIC])
+        # The whole horizon's occupancy (the last slice) and the cell, stacked after it.
+        last = obstacles.times.size - 1
+        begin = obstacles.ranges[last if last >= 0 else STATIC][0]
         min_distance = nearest_free_distance(
             ends, clearance, obstacles.vertices, obstacles.starts, obstacles.sizes,
-            obstacles.low, obstacles.high, last[0], obstacles.count, exact)
+            obstacles.low, obstacles.high, begin, obstacles.count, exact)
         binding, binding_slice = None, -1
         tightest = int(rows.argmin()) if rows.size else 0
         if rows.size and rows[tightest] < upper and rows[tightest] <= delta + 1e-9:
