@@ -142,10 +142,10 @@ def start_runner(tmp_path, controller, duration, skeleton_port):
     raise AssertionError("hrc-drake run did not start")
 
 
-def send_heartbeats(port, seconds, rate=30.0):
+def send_heartbeats(port, seconds, rate=30.0, done=None):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sender:
         start = time.monotonic()
-        while time.monotonic() - start < seconds:
+        while time.monotonic() - start < seconds and not (done and done.is_set()):
             sender.sendto(encode_heartbeat(time.time()).encode(), ("127.0.0.1", port))
             time.sleep(1.0 / rate)
 
@@ -212,20 +212,35 @@ def test_an_exception_sends_zero_and_exits_with_an_error(tmp_path, controller, m
     real = runner.run_realtime
     before_fault = []
 
+    class UntilRunning:
+        """Stops the real loop once the robot runs (a fresh checkout compiles its
+        kernels first, which can take longer than a fixed wait), or after 60 s."""
+
+        deadline = time.monotonic() + 60.0
+
+        def is_set(self):
+            command = controller.status().last_command
+            return ((command is not None and command > 0.5)
+                    or time.monotonic() > self.deadline)
+
     def failing(simulator, period, duration, stop, *args):
-        real(simulator, period, 2.0, stop)
+        real(simulator, period, 0.0, UntilRunning())
         before_fault.append(controller.status().last_command)
         raise RuntimeError("injected fault")
 
     monkeypatch.setattr(runner, "run_realtime", failing)
     port = free_udp_port()
-    beats = threading.Thread(target=send_heartbeats, args=(port, 4.0), daemon=True)
+    done = threading.Event()
+    beats = threading.Thread(target=send_heartbeats, args=(port, 70.0, 30.0, done), daemon=True)
     beats.start()
     args = argparse.Namespace(
         deployment=None, duration=0.0, output=str(tmp_path / "pc"),
         skeleton_port=port, irc5_port=controller.port,
     )
-    assert runner.main(args) == 1
+    try:
+        assert runner.main(args) == 1
+    finally:
+        done.set()
     deadline = time.monotonic() + 2.0
     while controller.status().last_command != 0.0 and time.monotonic() < deadline:
         time.sleep(0.01)
