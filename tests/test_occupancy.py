@@ -16,7 +16,10 @@ from hrc_drake.human.occupancy import (
     base_polygon,
     predict_occupancies,
     predict_occupancy,
+    predict_occupancy_slices,
+    predict_occupancy_slices_batch,
 )
+from hrc_drake.human.reach import MotionSpace, support_lower_bounds
 
 MODEL = HumanModel()
 TOLERANCE = 1e-9
@@ -196,6 +199,57 @@ def test_prediction_contains_every_admissible_motion(seed, horizon, base_model, 
             assert (vertices @ eq[:, :3].T + eq[:, 3]).max() <= TOLERANCE, limb
 
 
+@settings(deadline=None, max_examples=25, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    last=st.floats(0.05, 0.8),
+    count=st.integers(1, 6),
+    base_model=st.sampled_from(["unicycle", "omnidirectional"]),
+    kind=st.sampled_from(["random", "bang", "turn_then_walk"]),
+)
+def test_each_slice_contains_every_admissible_motion_up_to_its_horizon(seed, last, count,
+                                                                       base_model, kind):
+    """Slice k holds the body at every time in [0, horizons[k]], not only at the horizon."""
+    rng = np.random.default_rng(seed)
+    p0 = sample_admissible(rng)
+    horizons = np.sort(rng.uniform(0.0, last, count))
+    horizons[-1] = last
+    horizons = np.unique(horizons)
+    slices = predict_occupancy_slices(MODEL, p0, horizons, base_model)
+    assert len(slices) == horizons.size and all(len(s) == 7 for s in slices)
+    equations = [{poly.limb: ConvexHull(poly.vertices).equations for poly in polytopes}
+                 for polytopes in slices]
+    steps = 40
+    for index, p in enumerate(simulate(rng, p0, last, base_model, kind, steps)):
+        time = index * last / steps
+        assert MODEL.is_admissible(p)
+        for k in np.flatnonzero(horizons >= time - 1e-12):
+            for limb, vertices in MODEL.limb_vertices(p).items():
+                eq = equations[k][limb]
+                assert (vertices @ eq[:, :3].T + eq[:, 3]).max() <= TOLERANCE, (k, limb, time)
+
+
+@settings(deadline=None, max_examples=12, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    horizon=st.sampled_from([0.05, 0.1, 0.3, 0.6]),
+    base_model=st.sampled_from(["unicycle", "omnidirectional"]),
+    arm_cores=st.booleans(),
+)
+def test_prediction_contains_the_farthest_reachable_poses(seed, horizon, base_model, arm_cores):
+    """Adversarial: per direction, the pose that reaches farthest (searched, not sampled)."""
+    rng = np.random.default_rng(seed)
+    p0 = sample_admissible(rng)
+    space = MotionSpace(MODEL, p0, horizon, base_model)
+    directions = rng.normal(size=(40, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    settings_ = SweepSettings(arm_cores=arm_cores)
+    for polytope in predict_occupancy(MODEL, p0, horizon, base_model, settings=settings_):
+        reached, motions = support_lower_bounds(space, polytope.limb, directions, samples=300,
+                                                sweeps=5, starts=1, rng=rng)
+        assert np.all((polytope.vertices @ directions.T).max(axis=0) >= reached - TOLERANCE)
+
+
 # --- properties -------------------------------------------------------------------------------
 
 
@@ -272,6 +326,58 @@ def test_several_humans_each_with_its_horizon():
     assert predict_occupancies(MODEL, np.zeros((0, 12)), 0.5) == []
 
 
+def test_slices_are_predictions_at_each_horizon():
+    p = sample_admissible(np.random.default_rng(11))
+    horizons = [0.0, 0.12, 0.3, 0.55]
+    slices = predict_occupancy_slices(MODEL, p, horizons, human="w")
+    assert [len(s) for s in slices] == [7, 7, 7, 7]
+    assert all(q.human == "w" for s in slices for q in s)
+    for polytope, body in zip(slices[0], MODEL.limb_vertices(p).values(), strict=True):
+        assert len(polytope.vertices) == 8  # horizon 0: the body
+        assert outside_distance(polytope.vertices, body) <= TOLERANCE
+    # One horizon on its own gives the same polytopes (no output fits by default).
+    for horizon, polytopes in zip(horizons[1:], slices[1:], strict=True):
+        for a, b in zip(polytopes, predict_occupancy(MODEL, p, horizon, human="w"), strict=True):
+            np.testing.assert_array_equal(a.vertices, b.vertices)
+
+
+def test_slices_of_several_humans_with_their_own_ages():
+    rng = np.random.default_rng(12)
+    configurations = np.array([sample_admissible(rng) for _ in range(3)])
+    times = np.array([0.1, 0.25, 0.5])
+    ages = np.array([[0.0], [0.02], [0.04]])
+    slices = predict_occupancy_slices_batch(MODEL, configurations, times + ages,
+                                            humans=("a", "b", "c"))
+    assert len(slices) == 3 and all(len(s) == 21 for s in slices)
+    for k in range(3):
+        assert [q.human for q in slices[k][::7]] == ["a", "b", "c"]
+        single = predict_occupancy(MODEL, configurations[2], times[k] + 0.04, human="c")
+        for a, b in zip(slices[k][14:], single, strict=True):
+            np.testing.assert_array_equal(a.vertices, b.vertices)
+    assert predict_occupancy_slices_batch(MODEL, np.zeros((0, 12)), np.zeros((0, 2))) == [[], []]
+    with pytest.raises(ValueError, match="horizons"):
+        predict_occupancy_slices_batch(MODEL, configurations, times)  # not (h, K)
+    with pytest.raises(ValueError, match="increase"):
+        predict_occupancy_slices_batch(MODEL, configurations[:1], [[0.3, 0.3]])
+    with pytest.raises(ValueError, match="finite"):
+        predict_occupancy_slices(MODEL, configurations[0], [0.1, np.inf])
+    with pytest.raises(ValueError, match="finite"):
+        predict_occupancy_slices(MODEL, configurations[0], [-0.1, 0.2])
+    with pytest.raises(ValueError, match="humans"):
+        predict_occupancy_slices_batch(MODEL, configurations, times + ages, humans=("a",))
+
+
+def test_short_horizon_reach_of_a_standing_worker():
+    """Issue 12: at 0.1 s the forearm of a worker with arms hanging reached 1.06 m from the
+    pelvis; the farthest reachable poses (searched by the tightness benchmark's reference)
+    reach 0.92 m, the polytope now 0.97 m."""
+    p = neutral()
+    pelvis = np.array([0.0, 0.0, MODEL.dimensions.hip_height])
+    forearm = predict_occupancy(MODEL, p, 0.1)[4]
+    assert forearm.limb == "forearm_right"
+    assert np.linalg.norm(forearm.vertices - pelvis, axis=1).max() < 1.0
+
+
 def test_bad_input_raises():
     p = neutral()
     with pytest.raises(ValueError, match="shape"):
@@ -290,8 +396,8 @@ def test_bad_input_raises():
         predict_occupancy(MODEL, p, 0.5, settings=SweepSettings(max_arc=0.0))
     with pytest.raises(ValueError, match="elevations"):
         predict_occupancy(MODEL, p, 0.5, settings=SweepSettings(elevations=[30.0, 0.0]))
-    with pytest.raises(ValueError, match="exact_above"):
-        predict_occupancy(MODEL, p, 0.5, settings=SweepSettings(exact_above=-1.0))
+    with pytest.raises(ValueError, match="fit_above"):
+        predict_occupancy(MODEL, p, 0.5, settings=SweepSettings(fit_above=-1.0))
     with pytest.raises(ValueError, match="configurations"):
         predict_occupancies(MODEL, p, 0.5)
     with pytest.raises(ValueError, match="horizons"):
@@ -314,11 +420,13 @@ def test_every_output_setting_is_conservative():
     p0 = sample_admissible(rng)
     motions = [simulate(rng, p0, 0.4, "unicycle", kind) for kind in ("bang", "turn_then_walk")]
     for options in (
-        {"exact_above": 1e9},
-        {"exact_above": 0.0},
+        {"fit_above": 1e9},
+        {"fit_above": 0.0},
         {"max_arc": np.radians(60), "heading_max_arc": np.radians(30), "elevations": [0.0]},
-        {"direction_subdivisions": 2, "sample_up_to": 8},  # every moving set swept exactly
-        {"direction_subdivisions": 0, "sample_up_to": 4000},  # every set by arc samples
+        {"pruning_normals": 162, "sample_up_to": 8},  # every moving set swept exactly
+        {"pruning_normals": 12, "sample_up_to": 4000},  # every set by arc samples
+        {"fit_pruning": False, "arm_cores": True, "turn_cell": 0.2},
+        {"arm_cores": True, "heading_max_arc": np.radians(5), "turn_cell": 3.0},
     ):
         polytopes = predict_occupancy(MODEL, p0, 0.4, settings=SweepSettings(**options))
         equations = {q.limb: ConvexHull(q.vertices).equations for q in polytopes}

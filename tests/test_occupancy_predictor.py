@@ -128,8 +128,8 @@ def test_construction_loads_the_compiled_sweep():
         "from hrc_drake.human import HumanModel\n"
         "from hrc_drake.human import sweep\n"
         "from hrc_drake.systems.occupancy_predictor import OccupancyPredictor\n"
-        "assert not sweep.sweep_chain.signatures\n"
+        "assert not sweep.predict_slices.signatures\n"
         "OccupancyPredictor(HumanModel(), stopping_time=0.5, period=0.02)\n"
-        "assert sweep.sweep_chain.signatures and sweep.ring_prediction.signatures\n"
+        "assert sweep.predict_slices.signatures\n"
     )
     subprocess.run([sys.executable, "-c", script], check=True, timeout=600)

@@ -10,6 +10,8 @@ from hrc_drake.human.occupancy import (
     body_polytopes,
     predict_occupancies,
     predict_occupancy,
+    predict_occupancy_slices,
+    predict_occupancy_slices_batch,
 )
 from hrc_drake.human.polytope import Occupancy, Polytope
 from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanPoses
@@ -32,5 +34,7 @@ __all__ = [
     "is_admissible",
     "predict_occupancies",
     "predict_occupancy",
+    "predict_occupancy_slices",
+    "predict_occupancy_slices_batch",
     "project_to_limits",
 ]

@@ -60,13 +60,6 @@ def circumscribed_arc(radius: float, lower: float, upper: float, max_arc: float)
     return radius * scales[:, None] * np.column_stack([np.cos(angles), np.sin(angles)])
 
 
-def minkowski_sum_planar(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Points (n * m, 3): every point (n, 3) plus every vertex (m, 2) of a horizontal polygon."""
-    summed = points[None, :, :].repeat(polygon.shape[0], axis=0)
-    summed[:, :, :2] += polygon[:, None, :]
-    return summed.reshape(-1, 3)
-
-
 def _flat_hull(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exact hull of a flat (or collinear, or single-point) set: vertices and fan faces."""
     centre = points.mean(axis=0)
@@ -159,14 +152,18 @@ def sphere_directions(subdivisions: int = 1) -> np.ndarray:
 class DirectionMesh:
     """Unit normals (k, 3) and their triangulation of the sphere, for the sweep's pruning.
 
-    ``triangles`` (t, 3) index ``directions``; ``inverses`` (t, 3, 3) are the
-    inverses of each triangle's three normals (as rows), which give the t
-    enclosing vertices (:func:`sweep.enclosing_vertex_set`).
+    ``triangles`` (t, 3) index ``directions``, outward (positive triple
+    product); ``inverses`` (t, 3, 3) are the inverses of each triangle's three
+    normals (as rows), which give the t enclosing vertices
+    (:func:`sweep.enclosing_vertex_set`); ``across`` and ``edges`` are the
+    triangles' :func:`triangle_adjacency`, for :func:`sweep.fitted_vertices`.
     """
 
     directions: np.ndarray
     triangles: np.ndarray
     inverses: np.ndarray
+    across: np.ndarray
+    edges: np.ndarray
 
 
 def _dual_faces(directions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -200,18 +197,39 @@ def _triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
 
 
 def _read_only(mesh: "DirectionMesh") -> "DirectionMesh":
-    for array in (mesh.directions, mesh.triangles, mesh.inverses):
+    for array in (mesh.directions, mesh.triangles, mesh.inverses, mesh.across, mesh.edges):
         array.setflags(write=False)
     return mesh
 
 
+def lattice_directions(count: int) -> np.ndarray:
+    """``count`` unit directions spread evenly over the sphere (a Fibonacci lattice)."""
+    index = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * index / count
+    ring = np.sqrt(1.0 - z * z)
+    angle = np.pi * (1.0 + np.sqrt(5.0)) * index
+    return np.column_stack([ring * np.cos(angle), ring * np.sin(angle), z])
+
+
 @functools.cache
-def direction_mesh(subdivisions: int) -> DirectionMesh:
-    """The :class:`DirectionMesh` of :func:`sphere_directions` (cached, read-only arrays)."""
-    directions = sphere_directions(subdivisions)
+def direction_mesh(normals: int) -> DirectionMesh:
+    """The :class:`DirectionMesh` of ``normals`` even directions (cached, read-only arrays).
+
+    12, 42, 162 and 642 are the icosahedron and its subdivisions
+    (:func:`sphere_directions`), other counts a Fibonacci lattice.
+    """
+    icosahedral = {12: 0, 42: 1, 162: 2, 642: 3}
+    if normals in icosahedral:
+        directions = sphere_directions(icosahedral[normals])
+    else:
+        directions = lattice_directions(normals)
     triangles = ConvexHull(directions).simplices.astype(np.int64)
+    a, b, c = (directions[triangles[:, k]] for k in range(3))
+    inward = np.einsum("ij,ij->i", a, np.cross(b, c)) < 0.0
+    triangles[inward] = triangles[inward][:, ::-1]
     inverses = np.linalg.inv(directions[triangles])
-    return _read_only(DirectionMesh(directions, triangles, inverses))
+    across, edges = triangle_adjacency(triangles)
+    return _read_only(DirectionMesh(directions, triangles, inverses, across, edges))
 
 
 def ring_directions(azimuths: np.ndarray, elevations: np.ndarray) -> np.ndarray:
@@ -258,6 +276,29 @@ def ring_mesh_topology(
     for array in (triangles, faces, neighbours):
         array.setflags(write=False)
     return triangles, faces, neighbours
+
+
+def triangle_adjacency(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per outward triangle and edge k (corner k to k + 1): the triangle across it and that
+    edge's index there, both (t, 3); read-only. Each edge must border two triangles."""
+    corner = {}
+    for index, corners in enumerate(triangles.tolist()):
+        for k in range(3):
+            corner[(corners[k], corners[(k + 1) % 3])] = (index, k)
+    across = np.empty(triangles.shape, dtype=np.int64)
+    edges = np.empty(triangles.shape, dtype=np.int64)
+    for index, corners in enumerate(triangles.tolist()):
+        for k in range(3):
+            across[index, k], edges[index, k] = corner[(corners[(k + 1) % 3], corners[k])]
+    for array in (across, edges):
+        array.setflags(write=False)
+    return across, edges
+
+
+@functools.cache
+def ring_mesh_adjacency(azimuth_count: int, elevation_count: int):
+    """:func:`triangle_adjacency` of :func:`ring_mesh_topology`'s triangles (cached)."""
+    return triangle_adjacency(ring_mesh_topology(azimuth_count, elevation_count)[0])
 
 
 def plane_bases(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

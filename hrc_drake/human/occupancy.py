@@ -2,120 +2,125 @@
 
 For every limb, from the limb up its kinematic chain: each revolute DOF is
 swept over its reachable interval (eq. 17 limited by (15)-(16), see
-:mod:`hrc_drake.human.limits`), then the heading over ``theta -/+
-omega_max * T`` about the vertical axis through the base, and last the base
-translation, a Minkowski sum with a convex set that contains the base's
-reachable positions. The result contains every point the limb can occupy at
-any time in ``[0, T]`` (paper-notes.md: the paper's sector is not
-conservative; the default base model is).
+:mod:`hrc_drake.human.limits`), then the heading, and last the base
+translation. The result contains every point the limb can occupy at any time
+in ``[0, T]`` (paper-notes.md: the paper's sector is not conservative; the
+default base model is). :func:`predict_occupancy_slices` gives it at K
+horizons at once (issue 12's time slices), sharing one ring grid.
 
-How (all steps conservative, none calls qhull except where noted; the loops
-run compiled, :mod:`hrc_drake.human.sweep`):
+How (all steps conservative; the loops run compiled, :mod:`hrc_drake.human.sweep`):
 
-- arm limbs that move are swept as the capsule around the axis of their box
-  (two points and a radius that contains the box, :func:`_limb_cores`): the
-  radius commutes with every rotation, so it is added once, at the end;
-- body DOFs: limbs whose chains share a joint at the same depth (both arm
-  limbs of a side at the shoulder, the upper body at the torso) are swept at
-  the same level. A small set is swept by arc samples, each point's arc
-  inside its circumscribed polygon (:func:`geometry.arc_samples`); a set
-  whose samples would exceed ``SweepSettings.sample_up_to`` points gets its
-  exact swept supports on a fixed direction mesh instead, and is replaced by
-  those supports' enclosing vertices (the meeting points of the support
-  planes, one per mesh triangle: conservative whatever the set's shape);
-- heading and walk: support functions on a ring grid of directions about
-  the vertical, in the heading frame. The turn is a sliding window maximum
-  along each ring, the walk adds the exact support of the base's sector, and
-  the grid holds the azimuths of every straight edge's normal, so the
-  enclosing vertices are exact for the body's boxes. An edge whose normals
-  cross a mesh triangle (a tilted edge) still makes its triangle's vertex
-  overshoot, by up to a good part of the edge; a limb whose vertices lie
-  more than ``SweepSettings.exact_above`` outside a neighbouring plane gets
-  the fixed-normal polytope exactly from qhull instead (about 1 ms a limb).
+- joints below the torso: point sets, each arc inside its circumscribed polygon
+  (sub-arcs short enough for ``SweepSettings.arc_tolerance``); a set whose samples
+  would exceed ``sample_up_to`` points is swept exactly along the normals of a
+  direction mesh and replaced by the vertices of its fixed-normal polytope,
+  fitted by edge flips (:func:`sweep.fitted_vertices`; any triangulation of the
+  normals gives an enclosing polytope, the flips make it the exact one). A box
+  turned widely about its own axis (the upper arm's humeral rotation) becomes the
+  octagonal prism round it. Arm limbs are their boxes (or, ``arm_cores``, the
+  capsule around them: fewer points, looser);
+- a ball about the shoulder bounds each arm limb whatever the pruning lost
+  (rotations about the joint centre keep it);
+- the torso joint: exact swept supports on the ring grid (no arc samples);
+- heading and walk: support functions on one ring grid of directions about the
+  vertical for all slices. For the unicycle the final heading is cut into parts,
+  each with the walk it allows (:func:`sweep.walk_support`: the exact support of
+  the positions reachable ending at such a heading), so a body turned far round
+  is not also walked the whole radius the other way; the enclosing vertices of the
+  grid's triangles make the polytope, fitted by flips where a limb's supports kink
+  inside a triangle if ``fit_above`` says so.
 
 Base models (each a convex set that contains the exact reachable set):
 
 - ``"unicycle"`` (default): the paper's model (18)-(19), ``0 <= v <= v_max``,
-  ``|omega| <= omega_max``, bounded soundly: the convex hull of the sector of
-  radius ``v_max T`` and half-angle ``min(omega_max T, pi)`` about ``theta``.
+  ``|omega| <= omega_max``: the heading within ``omega_max T`` and the walk
+  coupled to the final heading as above (at most the convex hull of the sector of
+  radius ``v_max T`` and half-angle ``min(omega_max T, pi)`` about ``theta``).
 - ``"omnidirectional"``: a disk of radius ``v_max T`` (a person who steps
-  back or aside; ISO 13855's view).
+  back or aside; ISO 13855's view), any heading within ``omega_max T``.
 - ``"paper"``: the paper's sector of total angle ``omega_max T``. NOT
   conservative (a turn on the spot, then a walk leaves it); for comparison.
 """
 
 import functools
 import itertools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial import HalfspaceIntersection, QhullError
 
 from hrc_drake.human.geometry import (
     circumscribed_arc,
     convex_hull,
     direction_mesh,
-    minkowski_sum_planar,
+    ring_mesh_adjacency,
     ring_mesh_topology,
 )
-from hrc_drake.human.limits import THETA, check_configuration
+from hrc_drake.human.limits import check_configuration
 from hrc_drake.human.model import HumanModel
 from hrc_drake.human.polytope import Polytope
-from hrc_drake.human.sweep import azimuth_grid, ring_prediction, sweep_chain
+from hrc_drake.human.sweep import predict_slices
 
 BASE_MODELS = ("unicycle", "omnidirectional", "paper")
 
 
 @dataclass
 class SweepSettings:
-    """How finely arcs are bounded, when point sets are pruned, the output directions.
+    """How finely the sweep bounds arcs, prunes point sets and fits the output polytopes.
 
-    ``max_arc`` (rad) bounds each sub-arc of a body-joint sweep (the polygon
-    circumscribing an arc overshoots it by ``r (1 / cos(max_arc / 2) - 1)``:
-    3.5 % at 30 deg); ``base_max_arc`` the same for :func:`base_polygon`
-    (used for the exact output at horizon 0). A limb's point set whose arc
-    samples would exceed ``sample_up_to`` points is swept exactly and replaced
-    by the enclosing vertices on the icosahedron's vertices subdivided
-    ``direction_subdivisions`` times (1: 42 normals, 80 vertices); the
-    point buffers hold ``max(sample_up_to, vertices)`` points, so a large
-    ``sample_up_to`` costs memory and time. The output polytope has the normals of a
-    ring grid: azimuth steps of at most ``heading_max_arc`` (rad) on rings at
-    ``elevations`` (degrees) plus the poles; its vertex count is twice the
-    number of normals minus 4 (288 with the defaults; rings at
-    +/- 15 deg fit the sloping sides of the legs, and measured tighter than
-    rings at 0, +/- 30 and +/- 60 deg). A limb whose vertices
-    lie more than ``exact_above`` (m) outside a neighbouring plane gets the
-    exact polytope with those normals instead (qhull: fewer vertices, no
-    faces, about 1 ms). The output is exact (the hull of the
-    body) while the base polygon times the points has at most
-    ``exact_up_to`` points and the heading cannot turn, so at horizon 0 the
-    prediction is the body itself.
+    Body joints below the torso: each sub-arc is at most ``max_arc`` (rad) and short
+    enough that its circumscribing polygon overshoots the arc by at most
+    ``arc_tolerance`` (m; ``r (1 / cos(delta / 2) - 1)`` at radius r from the axis).
+    A limb whose arc samples would exceed ``sample_up_to`` points is swept exactly
+    and replaced by the vertices of its fixed-normal polytope on the icosahedron's
+    vertices subdivided ``direction_subdivisions`` times (1: 42 normals, at most 80
+    vertices), fitted by flips if ``fit_pruning`` (else the enclosing vertices, up
+    to twice as loose at edges). Arm limbs are swept as the capsule around their box
+    if ``arm_cores`` (two points: fast), else as the box (eight: tighter).
+
+    The torso joint, the turn and the walk act on support functions on one ring
+    grid for all slices: azimuth steps of at most ``heading_max_arc`` (rad, a
+    divisor of 90 deg rounds it down) on rings at ``elevations`` (degrees) plus the
+    poles, 2 + rings x azimuths normals and twice that less 4 vertices per limb.
+    The unicycle's final heading is split into parts of at most ``turn_cell``
+    (rad), each with the walk it allows. A limb whose enclosing vertices lie more
+    than ``fit_above`` (m) outside a neighbouring plane (a kink of its supports
+    inside a grid triangle, e.g. a box's tilted edge) gets the exact fixed-normal
+    polytope by flips, the next slices from its last triangulation.
     """
 
-    max_arc: float = float(np.radians(30.0))
-    heading_max_arc: float = float(np.radians(10.0))
+    max_arc: float = float(np.radians(60.0))
+    arc_tolerance: float = 0.01
+    sample_up_to: int = 150
+    pruning_normals: int = 42
+    fit_pruning: bool = True
+    arm_cores: bool = False
+    heading_max_arc: float = float(np.radians(15.0))
     elevations: list[float] = field(default_factory=lambda: [-50.0, -15.0, 15.0, 50.0])
-    base_max_arc: float = float(np.radians(20.0))
-    sample_up_to: int = 96
-    exact_up_to: int = 64
-    direction_subdivisions: int = 1
-    exact_above: float = 0.1
+    turn_cell: float = float(np.radians(45.0))
+    fit_above: float = math.inf
 
     def validate(self, prefix: str = "occupancy.sweep") -> None:
-        for name in ("max_arc", "heading_max_arc", "base_max_arc"):
+        for name in ("max_arc", "heading_max_arc"):
             value = getattr(self, name)
-            if not 0.0 < value < np.pi:
+            if not (isinstance(value, int | float) and 0.0 < value < np.pi):
                 raise ValueError(f"{prefix}.{name} must be in (0, pi), got {value!r}")
-        if not self.exact_above >= 0.0:
-            raise ValueError(f"{prefix}.exact_above must be >= 0, got {self.exact_above!r}")
-        for name in ("sample_up_to", "exact_up_to"):
-            if getattr(self, name) < 8:
-                raise ValueError(f"{prefix}.{name} must be >= 8, got {getattr(self, name)!r}")
-        if self.direction_subdivisions not in (0, 1, 2):
-            raise ValueError(
-                f"{prefix}.direction_subdivisions must be 0, 1 or 2, "
-                f"got {self.direction_subdivisions!r}"
-            )
+        for name in ("arc_tolerance", "turn_cell"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0.0 < value < np.inf):
+                raise ValueError(f"{prefix}.{name} must be a finite number > 0, got {value!r}")
+        if not (isinstance(self.fit_above, int | float) and self.fit_above >= 0.0):
+            raise ValueError(f"{prefix}.fit_above must be >= 0, got {self.fit_above!r}")
+        if not isinstance(self.sample_up_to, int) or self.sample_up_to < 8:
+            raise ValueError(f"{prefix}.sample_up_to must be an integer >= 8, "
+                             f"got {self.sample_up_to!r}")
+        if not isinstance(self.pruning_normals, int) or not 12 <= self.pruning_normals <= 642:
+            raise ValueError(f"{prefix}.pruning_normals must be an integer in [12, 642], "
+                             f"got {self.pruning_normals!r}")
+        for name in ("fit_pruning", "arm_cores"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{prefix}.{name} must be true or false, "
+                                 f"got {getattr(self, name)!r}")
         elevations = self.elevations
         if (
             not isinstance(elevations, list | tuple)
@@ -127,6 +132,12 @@ class SweepSettings:
                 f"{prefix}.elevations must be increasing degrees in (-90, 90), "
                 f"got {self.elevations!r}"
             )
+
+    def key(self) -> tuple:
+        """The values, hashable (for the caches of what they determine)."""
+        return (self.max_arc, self.arc_tolerance, self.sample_up_to,
+                self.pruning_normals, self.fit_pruning, self.arm_cores,
+                self.heading_max_arc, tuple(self.elevations), self.turn_cell, self.fit_above)
 
 
 def base_polygon(
@@ -152,11 +163,17 @@ def base_polygon(
     return arc if half_angle >= np.pi else np.vstack([np.zeros((1, 2)), arc])
 
 
-def _check_horizon(horizon) -> float:
-    value = float(horizon)
-    if not np.isfinite(value) or value < 0.0:
-        raise ValueError(f"horizon must be a finite number >= 0, got {horizon!r}")
-    return value
+def _check_horizons(horizons, rows: int) -> np.ndarray:
+    """``horizons`` as a float (rows, K) array: finite, >= 0 and increasing along each row."""
+    values = np.asarray(horizons, dtype=float)
+    if values.ndim != 2 or values.shape[0] != rows or values.shape[1] == 0:
+        raise ValueError(f"horizons must have shape ({rows}, K) with K >= 1, "
+                         f"got {values.shape}")
+    if not (np.isfinite(values).all() and (values >= 0.0).all()):
+        raise ValueError(f"every horizon must be a finite number >= 0, got {values.tolist()}")
+    if not (values[:, 1:] > values[:, :-1]).all():
+        raise ValueError(f"horizons must increase, got {values.tolist()}")
+    return values
 
 
 def predict_occupancy(
@@ -178,37 +195,165 @@ def predict_occupancy(
     it (the safety code needs only a vertex set whose hull is the polytope);
     ``faces`` index them for drawing.
     """
-    p = check_configuration(p)
-    horizon = _check_horizon(horizon)
+    value = float(horizon)
+    if not np.isfinite(value) or value < 0.0:
+        raise ValueError(f"horizon must be a finite number >= 0, got {horizon!r}")
+    return predict_occupancy_slices(model, p, [value], base_model, human, settings)[0]
+
+
+def predict_occupancy_slices(
+    model: HumanModel,
+    p,
+    horizons,
+    base_model: str = "unicycle",
+    human=None,
+    settings: SweepSettings | None = None,
+) -> list[list[Polytope]]:
+    """The occupancy at each of K increasing ``horizons`` (s, >= 0): K lists of limb polytopes.
+
+    ``result[k]`` holds one polytope per limb (``model`` limb order) that
+    contains every point the limb can occupy at any time in ``[0,
+    horizons[k]]``, exactly as :func:`predict_occupancy` with that horizon
+    would. The slices share one ring grid topology (the same vertex and face
+    counts for limbs that need no fitting). Raises ValueError as
+    :func:`predict_occupancy`, and for horizons that do not increase.
+    """
+    horizons = np.asarray(horizons, dtype=float)
+    if horizons.ndim != 1:
+        raise ValueError(f"horizons must be a 1-d array, got shape {horizons.shape}")
+    return predict_occupancy_slices_batch(model, np.asarray(p, dtype=float)[None],
+                                          horizons[None], base_model, (human,), settings)
+
+
+def predict_occupancy_slices_batch(
+    model: HumanModel,
+    configurations,
+    horizons,
+    base_model: str = "unicycle",
+    humans=None,
+    settings: SweepSettings | None = None,
+) -> list[list[Polytope]]:
+    """The slices of several bodies: ``configurations`` (h, 12), ``horizons`` (h, K).
+
+    Each body's row of horizons increases (its measurement has its own age, the
+    slices' times are common); ``result[k]`` lists the limb polytopes of every
+    body at its k-th horizon, body after body (``humans`` labels them, default
+    0..h-1). Raises ValueError for wrong shapes, NaN, negative or non-increasing
+    horizons, or an unknown base model.
+    """
+    configurations = np.asarray(configurations, dtype=float)
+    if configurations.ndim != 2:
+        raise ValueError(f"configurations must have shape (h, 12), got {configurations.shape}")
+    count = configurations.shape[0]
+    horizons = _check_horizons(horizons, count)
+    humans = tuple(range(count)) if humans is None else tuple(humans)
+    if len(humans) != count:
+        raise ValueError(f"humans must name all {count} configurations, got {len(humans)}")
     if base_model not in BASE_MODELS:
         raise ValueError(f"base_model must be one of {BASE_MODELS}, got {base_model!r}")
     settings = settings if settings is not None else SweepSettings()
     settings.validate()
-    limits = model.limits
-    intervals = model.reachable_intervals(p, horizon)
-    names, points, counts, radii = _sweep_body(model, intervals, settings)
-    heading = p[THETA]
-    turn = 0.5 * float(intervals[THETA, 1] - intervals[THETA, 0])
-    shift = np.array([p[0], p[1], 0.0])
-    if turn <= 0.0 and not radii.any():
-        polygon = base_polygon(base_model, heading, limits.v_max * horizon, limits.omega_max,
-                               horizon, settings.base_max_arc)
-        if counts.max() * polygon.shape[0] <= settings.exact_up_to:
-            polytopes = []
-            for name, limb_points, count in zip(names, points, counts, strict=True):
-                walked = minkowski_sum_planar(_rotate_z(limb_points[:count], heading), polygon)
-                vertices, faces = convex_hull(walked + shift)
-                polytopes.append(Polytope(limb=name, vertices=vertices, faces=faces, human=human))
-            return polytopes
-    sector = _sector_half_angle(base_model, limits.omega_max * horizon)
-    vertices, faces = _turn_and_walk(
-        points, counts, radii, turn, limits.v_max * horizon, sector, settings
-    )
-    return [
-        Polytope(limb=name, vertices=_rotate_z(limb_vertices, heading) + shift, faces=limb_faces,
-                 human=human)
-        for name, limb_vertices, limb_faces in zip(names, vertices, faces, strict=True)
-    ]
+    slices = [[] for _ in range(horizons.shape[1])]
+    for p, row, human in zip(configurations, horizons, humans, strict=True):
+        for k, polytopes in enumerate(_predict_body(model, check_configuration(p), row,
+                                                    base_model, human, settings)):
+            slices[k].extend(polytopes)
+    return slices
+
+
+def _predict_body(model, p, horizons, base_model, human, settings) -> list[list[Polytope]]:
+    """:func:`predict_occupancy_slices` for one body, checked input."""
+    kernel = _kernel_inputs(model, settings)
+    moving = horizons > 0.0
+    result = [None] * horizons.size
+    for k in np.flatnonzero(~moving):
+        result[k] = body_polytopes(model, p, human)
+    if moving.any():
+        times = horizons[moving]
+        limbs, size = len(kernel.names), kernel.triangles.shape[0]
+        vertices = np.empty((times.size, limbs, size, 3))
+        faces = np.empty((times.size, limbs, 2 * size, 3), dtype=np.int64)
+        vertex_counts = np.empty((times.size, limbs), dtype=np.int64)
+        face_counts = np.empty((times.size, limbs), dtype=np.int64)
+        smallest = predict_slices(
+            p, times, model.limits.rates(), kernel.boxes, kernel.cores, kernel.core_radii,
+            kernel.has_core, kernel.active, kernel.axes, kernel.dofs, kernel.signs,
+            kernel.angle_offsets, kernel.offsets, settings.max_arc, settings.arc_tolerance,
+            settings.sample_up_to, kernel.capacity, kernel.mesh.directions,
+            kernel.mesh.triangles, kernel.mesh.inverses, kernel.mesh.across, kernel.mesh.edges,
+            settings.fit_pruning, kernel.azimuths, kernel.elevations,
+            BASE_MODELS.index(base_model), settings.turn_cell, kernel.triangles,
+            kernel.mesh_faces, kernel.neighbours, kernel.across, kernel.edges,
+            settings.fit_above, vertices, faces, vertex_counts, face_counts)
+        if not smallest > 1e-9:  # pragma: no cover - the grid's gaps are below pi / 2
+            raise RuntimeError("degenerate ring grid")
+        names, mesh_faces = kernel.names, kernel.mesh_faces
+        for row, k in enumerate(np.flatnonzero(moving)):
+            counts, drawn = vertex_counts[row].tolist(), face_counts[row].tolist()
+            result[k] = [
+                Polytope(limb=name, vertices=vertices[row, limb, : counts[limb]],
+                         faces=mesh_faces if drawn[limb] < 0 else faces[row, limb, : drawn[limb]],
+                         human=human)
+                for limb, name in enumerate(names)
+            ]
+    return result
+
+
+@dataclass(frozen=True)
+class _KernelInputs:
+    """The model's and the settings' arrays :func:`sweep.predict_slices` takes (cached)."""
+
+    names: tuple
+    boxes: np.ndarray
+    cores: np.ndarray
+    core_radii: np.ndarray
+    has_core: np.ndarray
+    active: np.ndarray
+    axes: np.ndarray
+    dofs: np.ndarray
+    signs: np.ndarray
+    angle_offsets: np.ndarray
+    offsets: np.ndarray
+    capacity: int
+    mesh: object
+    azimuths: np.ndarray
+    elevations: np.ndarray
+    triangles: np.ndarray
+    mesh_faces: np.ndarray
+    neighbours: np.ndarray
+    across: np.ndarray
+    edges: np.ndarray
+
+
+def _kernel_inputs(model: HumanModel, settings: SweepSettings) -> _KernelInputs:
+    return _cached_kernel_inputs(model, settings.key())
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_kernel_inputs(model: HumanModel, key: tuple) -> _KernelInputs:
+    settings = SweepSettings(*[list(v) if isinstance(v, tuple) else v for v in key])
+    plan = _chain_plan(model)
+    cores = _limb_cores(model) if settings.arm_cores else {}
+    limbs = len(plan.names)
+    boxes = np.array([model.local_limbs[name] for name in plan.names])
+    core_points = np.zeros((limbs, 2, 3))
+    core_radii = np.zeros(limbs)
+    has_core = np.zeros(limbs, dtype=np.bool_)
+    for row, name in enumerate(plan.names):
+        if name in cores:
+            core_points[row], core_radii[row] = cores[name]
+            has_core[row] = True
+    mesh = direction_mesh(settings.pruning_normals)
+    azimuth_count = 4 * int(np.ceil(np.pi / (2.0 * settings.heading_max_arc)))
+    elevations = np.radians(np.asarray(settings.elevations, dtype=float))
+    triangles, mesh_faces, neighbours = ring_mesh_topology(azimuth_count, elevations.size)
+    across, edges = ring_mesh_adjacency(azimuth_count, elevations.size)
+    azimuths = np.arange(azimuth_count) * (2.0 * np.pi / azimuth_count)
+    return _KernelInputs(
+        plan.names, boxes, core_points, core_radii, has_core, plan.active, plan.axes, plan.dofs,
+        plan.signs, plan.angle_offsets, plan.offsets,
+        max(settings.sample_up_to, mesh.triangles.shape[0], 8), mesh, azimuths,
+        elevations, triangles, mesh_faces, neighbours, across, edges)
 
 
 def _sector_half_angle(base_model: str, turn: float) -> float:
@@ -218,54 +363,6 @@ def _sector_half_angle(base_model: str, turn: float) -> float:
     if base_model == "unicycle":
         return min(turn, np.pi)
     return min(0.5 * turn, np.pi)
-
-
-def _rotate_z(points: np.ndarray, angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return points @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _turn_and_walk(points, counts, radii, turn, radius, sector, settings):
-    """Vertices (L, t, 3) and faces in the heading frame: the sets swept by the turn, plus walking.
-
-    Set ``l`` is the hull of ``points[l, :counts[l]]`` plus a ball of ``radii[l]``.
-
-    Support functions on a ring grid about the vertical (:func:`sweep.ring_prediction`):
-    the turn over ``[-turn, turn]``, the walk in the sector of ``radius`` and half-angle
-    ``sector`` (a disk if ``sector >= pi``), and the enclosing vertices.
-    """
-    count = 4 * int(np.ceil(np.pi / (2.0 * settings.heading_max_arc)))
-    elevations = np.radians(np.asarray(settings.elevations, dtype=float))
-    azimuths = azimuth_grid(turn, sector, count)
-    triangles, faces, neighbours = ring_mesh_topology(azimuths.size, elevations.size)
-    directions = np.empty((2 + elevations.size * azimuths.size, 3))
-    total = np.empty((len(points), directions.shape[0]))
-    enclosing = np.empty((len(points), triangles.shape[0], 3))
-    excess = np.empty(len(points))
-    smallest = ring_prediction(points, counts, radii, azimuths, elevations, turn, radius, sector,
-                               triangles, neighbours, directions, total, enclosing, excess)
-    if smallest <= 1e-9:  # pragma: no cover - the grid's gaps are below pi / 2
-        raise RuntimeError("degenerate ring grid")
-    vertices, faces = list(enclosing), [faces] * len(enclosing)
-    # An enclosing vertex outside a plane marks a kink inside a mesh triangle (module docstring):
-    # those limbs get the exact fixed-normal polytope instead.
-    no_faces = np.zeros((0, 3), dtype=np.int64)
-    for row in np.flatnonzero(excess > settings.exact_above):
-        interior = points[row, : counts[row]].mean(axis=0)
-        polytope = _fixed_normal_polytope(directions, total[row], interior)
-        if polytope is not None:
-            vertices[row], faces[row] = polytope, no_faces
-    return vertices, faces
-
-
-def _fixed_normal_polytope(directions, support, interior) -> np.ndarray | None:
-    """Vertices of ``{x : d . x <= h}`` (qhull), or None if qhull fails (a flat set)."""
-    support = support + 1e-11 * (np.abs(support).max() + 1.0)
-    try:
-        halfspaces = np.column_stack([directions, -support])
-        return HalfspaceIntersection(halfspaces, interior).intersections
-    except QhullError:
-        return None
 
 
 def _limb_cores(model: HumanModel) -> dict:
@@ -338,36 +435,6 @@ def _chain_plan(model: HumanModel) -> _ChainPlan:
     return _ChainPlan(names, active, axes, dofs, signs, angle_offsets, offsets)
 
 
-def _sweep_body(model: HumanModel, intervals: np.ndarray, settings: SweepSettings):
-    """Limb names, point sets (L, capacity, 3) in the base frame swept over the body DOFs, their
-    sizes (L,) and radii (L,).
-
-    The limb polytope over the body DOFs is the hull of its points plus a ball of its
-    radius: 0 for a limb swept as its box, the capsule's for an arm limb that moves
-    (:func:`_limb_cores`); a limb whose joints all have zero range keeps its box, so at
-    horizon 0 the prediction is the body itself.
-    """
-    plan = _chain_plan(model)
-    cores = _limb_cores(model)
-    mesh = direction_mesh(settings.direction_subdivisions)
-    capacity = max(settings.sample_up_to, mesh.triangles.shape[0], 8)
-    points = np.empty((len(plan.names), capacity, 3))
-    counts = np.empty(len(plan.names), dtype=np.int64)
-    radii = np.zeros(len(plan.names))
-    moving = (intervals[plan.dofs, 1] > intervals[plan.dofs, 0]) & plan.active
-    for row, limb in enumerate(plan.names):
-        if limb in cores and moving[:, row].any():
-            start, radii[row] = cores[limb]
-        else:
-            start = model.local_limbs[limb]
-        points[row, : len(start)] = start
-        counts[row] = len(start)
-    sweep_chain(points, counts, plan.active, plan.axes, plan.dofs, plan.signs,
-                plan.angle_offsets, plan.offsets, intervals, settings.max_arc,
-                settings.sample_up_to, mesh.directions, mesh.triangles, mesh.inverses)
-    return plan.names, points, counts, radii
-
-
 def predict_occupancies(
     model: HumanModel,
     configurations,
@@ -394,10 +461,10 @@ def predict_occupancies(
     humans = tuple(range(count)) if humans is None else tuple(humans)
     if len(humans) != count:
         raise ValueError(f"humans must name all {count} configurations, got {len(humans)}")
-    polytopes = []
-    for p, horizon, human in zip(configurations, horizons, humans, strict=True):
-        polytopes.extend(predict_occupancy(model, p, horizon, base_model, human, settings))
-    return polytopes
+    if count == 0:
+        return []
+    return predict_occupancy_slices_batch(model, configurations, horizons[:, None], base_model,
+                                          humans, settings)[0]
 
 
 def body_polytopes(model: HumanModel, p, human=None) -> list[Polytope]:
@@ -416,4 +483,6 @@ __all__ = [
     "body_polytopes",
     "predict_occupancies",
     "predict_occupancy",
+    "predict_occupancy_slices",
+    "predict_occupancy_slices_batch",
 ]

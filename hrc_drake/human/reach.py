@@ -1,0 +1,256 @@
+"""Extreme reachable poses: lower bounds on the support of the true reachable set.
+
+The occupancy (:mod:`hrc_drake.human.occupancy`) is an OUTER bound of every
+place a limb can reach within a horizon. To say how loose it is, and to test
+it against the motions that matter most (several joints at their ends at
+once), we need the reverse: poses that are certainly reachable and reach as
+far as possible along each direction. Random samples rarely put five joints
+at their extremes together, so here each direction's support is maximised
+over the motions themselves, by coordinate ascent from the best of many
+sampled motions.
+
+A motion is a point ``u`` of the unit cube, mapped so that every ``u`` is
+admissible and reachable within the horizon by construction:
+
+- rho and each arm move on a straight line in joint space from the measured
+  ``p`` to the target, at constant rates within their limits; a1 and a4 in
+  their intervals, a2 within (15b) at the target's a1, a3 within (15c) at the
+  target's (a1, a2), each also within its rate reach; a target whose (15c)
+  interval is empty, or whose line leaves (15c) on the way (the bounds are
+  bilinear, so the margin is quadratic along the line, checked exactly), is
+  refused;
+- the base (``unicycle``): three pieces of constant ``0 <= v <= v_max``,
+  ``|omega| <= omega_max`` whose durations add up to the horizon, integrated
+  exactly (turn on the spot, arcs, straight walks); ``omnidirectional``: a
+  straight walk to any point of the disk of radius ``v_max T`` while turning
+  by at most ``omega_max T``.
+
+People may rest at any time, so a pose reachable at the horizon is reachable
+by it: the bound covers the whole interval ``[0, horizon]``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hrc_drake.human.limits import (
+    ALPHA1_LIMITS_DEG,
+    ALPHA4_LIMITS_DEG,
+    ARM_OFFSETS,
+    RHO,
+    check_configuration,
+)
+from hrc_drake.human.model import HumanModel
+
+BASE_PARAMETERS = {"unicycle": 8, "omnidirectional": 3}
+"""Parameters of the base motion per base model (see the module docstring)."""
+
+_ARM_PARAMETERS = 4
+_BODY_PARAMETERS = 1 + 2 * _ARM_PARAMETERS  # rho, then both arms
+
+
+def limb_vertices_batch(model: HumanModel, limb: str, configurations: np.ndarray) -> np.ndarray:
+    """World vertices (n, 8, 3) of ``limb``'s box at each of ``configurations`` (n, 12)."""
+    q = np.asarray(configurations, dtype=float)
+    points = np.broadcast_to(model.local_limbs[limb], (q.shape[0],) + model.local_limbs[limb].shape)
+    points = points.copy()
+    for joint in model.chains[model.limb_frames[limb]]:
+        _rotate_batch(points, joint.axis, joint.sign * q[:, joint.dof] + joint.angle_offset)
+        points += np.asarray(joint.offset)
+    _rotate_batch(points, 2, q[:, 2])
+    points[:, :, 0] += q[:, None, 0]
+    points[:, :, 1] += q[:, None, 1]
+    return points
+
+
+def _rotate_batch(points: np.ndarray, axis: int, angles: np.ndarray) -> None:
+    """Rotate each batch row of ``points`` (n, m, 3) about ``axis`` by its angle (n,), in place."""
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    pi, pj = points[:, :, i].copy(), points[:, :, j]
+    points[:, :, i] = c * pi - s * pj
+    points[:, :, j] = s * pi + c * pj
+
+
+def _alpha2_bounds(a1):
+    return -43.0 + a1 / 3.0, 153.0 - a1 / 6.0
+
+
+def _alpha3_bounds(a1, a2):
+    return (
+        -90.0 + 7.0 * a1 / 9.0 - a2 / 9.0 + 2.0 * a1 * a2 / 810.0,
+        60.0 + 4.0 * a1 / 9.0 - 5.0 * a2 / 9.0 + 5.0 * a1 * a2 / 810.0,
+    )
+
+
+def _line_stays_in_15c(start_deg: np.ndarray, end_deg: np.ndarray) -> np.ndarray:
+    """Whether the straight lines (n, 3) of (a1, a2, a3) keep (15c) all the way (exact)."""
+    ok = np.ones(end_deg.shape[0], dtype=bool)
+    for side in (0, 1):
+        margins = []
+        for t in (0.0, 0.5, 1.0):
+            a = start_deg + t * (end_deg - start_deg)
+            bound = _alpha3_bounds(a[:, 0], a[:, 1])[side]
+            margins.append(a[:, 2] - bound if side == 0 else bound - a[:, 2])
+        m0, mh, m1 = margins
+        # m(t) = m0 + b t + c t^2 through the three values; its minimum over [0, 1].
+        c = 2.0 * (m0 + m1 - 2.0 * mh)
+        b = m1 - m0 - c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vertex = np.where(c > 0.0, np.clip(-b / (2.0 * c), 0.0, 1.0), 0.0)
+        inner = m0 + b * vertex + c * vertex**2
+        ok &= np.minimum(np.minimum(m0, m1), inner) >= -1e-7
+    return ok
+
+
+@dataclass(frozen=True)
+class MotionSpace:
+    """Admissible motions from ``p`` over ``[0, horizon]`` as the unit cube (module docstring).
+
+    Parameters: rho, a1..a4 right, a1..a4 left, then the base's
+    (:data:`BASE_PARAMETERS`). :meth:`poses` maps a batch of points of the cube
+    to the configurations reached at the horizon and whether each is valid.
+    """
+
+    model: HumanModel
+    p: np.ndarray
+    horizon: float
+    base_model: str = "unicycle"
+
+    @property
+    def size(self) -> int:
+        return _BODY_PARAMETERS + BASE_PARAMETERS[self.base_model]
+
+    def limb_parameters(self, limb: str) -> np.ndarray:
+        """Indices of the parameters that move ``limb``."""
+        base = np.arange(_BODY_PARAMETERS, self.size)
+        if limb == "lower_body":
+            return base
+        body = [0]
+        for side, offset in ARM_OFFSETS.items():
+            if limb.endswith(side):
+                first = 1 + (offset - ARM_OFFSETS["right"])
+                body += list(range(first, first + _ARM_PARAMETERS))
+        return np.concatenate([body, base]).astype(np.int64)
+
+    def poses(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Configurations (n, 12) reached at the horizon by motions ``u`` (n, size), valid (n,)."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        p = check_configuration(self.p)
+        reach = self.model.limits.rates() * self.horizon
+        intervals = self.model.reachable_intervals(p, self.horizon)
+        q = np.empty((u.shape[0], 12))
+        valid = np.ones(u.shape[0], dtype=bool)
+        q[:, RHO] = intervals[RHO, 0] + u[:, 0] * (intervals[RHO, 1] - intervals[RHO, 0])
+        for offset in ARM_OFFSETS.values():
+            column = 1 + offset - ARM_OFFSETS["right"]
+            start = np.degrees(p[offset : offset + 4])
+            width = np.degrees(reach[offset : offset + 4])
+            lo1 = max(start[0] - width[0], ALPHA1_LIMITS_DEG[0])
+            hi1 = min(start[0] + width[0], ALPHA1_LIMITS_DEG[1])
+            a1 = lo1 + u[:, column] * (hi1 - lo1)
+            lo2, hi2 = _alpha2_bounds(a1)
+            lo2, hi2 = np.maximum(lo2, start[1] - width[1]), np.minimum(hi2, start[1] + width[1])
+            a2 = lo2 + u[:, column + 1] * (hi2 - lo2)
+            lo3, hi3 = _alpha3_bounds(a1, a2)
+            lo3, hi3 = np.maximum(lo3, start[2] - width[2]), np.minimum(hi3, start[2] + width[2])
+            a3 = lo3 + u[:, column + 2] * (hi3 - lo3)
+            lo4 = max(start[3] - width[3], ALPHA4_LIMITS_DEG[0])
+            hi4 = min(start[3] + width[3], ALPHA4_LIMITS_DEG[1])
+            a4 = lo4 + u[:, column + 3] * (hi4 - lo4)
+            target = np.column_stack([a1, a2, a3, a4])
+            valid &= (hi1 >= lo1) & (hi2 >= lo2) & (hi3 >= lo3) & (hi4 >= lo4)
+            valid &= _line_stays_in_15c(np.broadcast_to(start[:3], (u.shape[0], 3)), target[:, :3])
+            q[:, offset : offset + 4] = np.radians(target)
+        q[:, :3] = self._base(p, u[:, _BODY_PARAMETERS:])
+        return q, valid
+
+    def _base(self, p: np.ndarray, u: np.ndarray) -> np.ndarray:
+        limits, horizon = self.model.limits, self.horizon
+        n = u.shape[0]
+        if self.base_model == "omnidirectional":
+            radius = limits.v_max * horizon * u[:, 0]
+            bearing = 2.0 * np.pi * u[:, 1]
+            heading = p[2] + (2.0 * u[:, 2] - 1.0) * limits.omega_max * horizon
+            return np.column_stack(
+                [p[0] + radius * np.cos(bearing), p[1] + radius * np.sin(bearing), heading]
+            )
+        first, second = np.minimum(u[:, 0], u[:, 1]), np.maximum(u[:, 0], u[:, 1])
+        durations = horizon * np.column_stack([first, second - first, 1.0 - second])
+        x, y, heading = np.full(n, p[0]), np.full(n, p[1]), np.full(n, p[2])
+        for piece in range(3):
+            speed = limits.v_max * u[:, 2 + 2 * piece]
+            rate = limits.omega_max * (2.0 * u[:, 3 + 2 * piece] - 1.0)
+            dx, dy = arc_displacement(heading, speed, rate, durations[:, piece])
+            x, y, heading = x + dx, y + dy, heading + rate * durations[:, piece]
+        return np.column_stack([x, y, heading])
+
+
+def arc_displacement(heading, speed, rate, duration):
+    """Exact planar displacement of a unicycle at constant ``speed`` and turn ``rate``."""
+    turned = rate * duration
+    half = 0.5 * turned
+    with np.errstate(divide="ignore", invalid="ignore"):
+        chord = np.where(np.abs(half) > 1e-9, np.sin(half) / np.where(half == 0, 1.0, half), 1.0)
+    length = speed * duration * chord
+    bearing = heading + half
+    return length * np.cos(bearing), length * np.sin(bearing)
+
+
+def support_lower_bounds(
+    space: MotionSpace,
+    limb: str,
+    directions: np.ndarray,
+    samples: int = 4000,
+    sweeps: int = 10,
+    starts: int = 2,
+    rng: np.random.Generator | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per direction (k, 3), the largest support of ``limb`` found over reachable motions.
+
+    ``samples`` random motions (each parameter at an end of its range a third
+    of the time) seed a coordinate ascent per direction from its ``starts``
+    best, ``sweeps`` rounds of trial steps halving from a quarter of each
+    range. Returns the supports (k,) and the motions (k, size) that reach them
+    (all valid; :meth:`MotionSpace.poses` maps them to configurations).
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    directions = np.asarray(directions, dtype=float)
+    free = space.limb_parameters(limb)
+
+    def supports(u, rows):
+        q, valid = space.poses(u)
+        vertices = limb_vertices_batch(space.model, limb, q)
+        values = np.einsum("nkc,nc->nk", vertices, directions[rows]).max(axis=1)
+        return np.where(valid, values, -np.inf)
+
+    seeds = np.full((samples, space.size), 0.5)
+    draws = rng.uniform(size=(samples, free.size))
+    ends = rng.uniform(size=draws.shape) < 1.0 / 3.0
+    seeds[:, free] = np.where(ends, np.round(draws), draws)
+    q, valid = space.poses(seeds)
+    vertices = limb_vertices_batch(space.model, limb, q)
+    table = (vertices @ directions.T).max(axis=1)  # (samples, k)
+    table[~valid] = -np.inf
+    order = np.argsort(-table, axis=0)[:starts]  # (starts, k)
+    best = np.full(directions.shape[0], -np.inf)
+    best_u = np.zeros((directions.shape[0], space.size))
+    rows = np.arange(directions.shape[0])
+    for start in range(starts):
+        u = seeds[order[start]].copy()
+        value = table[order[start], rows]
+        step = 0.25
+        for _ in range(sweeps):
+            for j in free:
+                trials = [np.clip(u[:, j] + step, 0, 1), np.clip(u[:, j] - step, 0, 1),
+                          np.zeros(len(rows)), np.ones(len(rows))]
+                for trial in trials:
+                    candidate = u.copy()
+                    candidate[:, j] = trial
+                    values = supports(candidate, rows)
+                    better = values > value
+                    u[better], value[better] = candidate[better], values[better]
+            step *= 0.5
+        improved = value > best
+        best[improved], best_u[improved] = value[improved], u[improved]
+    return best, best_u
