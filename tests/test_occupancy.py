@@ -326,6 +326,16 @@ def test_several_humans_each_with_its_horizon():
     assert predict_occupancies(MODEL, np.zeros((0, 12)), 0.5) == []
 
 
+PROBES = np.random.default_rng(0).normal(size=(300, 3))
+
+
+def same_polytope(a, b, tolerance=1e-3) -> bool:
+    """Supports within ``tolerance`` (m) along many directions: the same polytope up to the
+    flips a fit could not finish (it starts from the slice before)."""
+    difference = (a.vertices @ PROBES.T).max(axis=0) - (b.vertices @ PROBES.T).max(axis=0)
+    return bool(np.abs(difference).max() <= tolerance * np.linalg.norm(PROBES, axis=1).max())
+
+
 def test_slices_are_predictions_at_each_horizon():
     p = sample_admissible(np.random.default_rng(11))
     horizons = [0.0, 0.12, 0.3, 0.55]
@@ -335,10 +345,10 @@ def test_slices_are_predictions_at_each_horizon():
     for polytope, body in zip(slices[0], MODEL.limb_vertices(p).values(), strict=True):
         assert len(polytope.vertices) == 8  # horizon 0: the body
         assert outside_distance(polytope.vertices, body) <= TOLERANCE
-    # One horizon on its own gives the same polytopes (no output fits by default).
+    # One horizon on its own gives the same polytopes, up to where the fits started.
     for horizon, polytopes in zip(horizons[1:], slices[1:], strict=True):
         for a, b in zip(polytopes, predict_occupancy(MODEL, p, horizon, human="w"), strict=True):
-            np.testing.assert_array_equal(a.vertices, b.vertices)
+            assert same_polytope(a, b)
 
 
 def test_slices_of_several_humans_with_their_own_ages():
@@ -353,7 +363,7 @@ def test_slices_of_several_humans_with_their_own_ages():
         assert [q.human for q in slices[k][::7]] == ["a", "b", "c"]
         single = predict_occupancy(MODEL, configurations[2], times[k] + 0.04, human="c")
         for a, b in zip(slices[k][14:], single, strict=True):
-            np.testing.assert_array_equal(a.vertices, b.vertices)
+            assert a.limb == b.limb and same_polytope(a, b)
     assert predict_occupancy_slices_batch(MODEL, np.zeros((0, 12)), np.zeros((0, 2))) == [[], []]
     with pytest.raises(ValueError, match="horizons"):
         predict_occupancy_slices_batch(MODEL, configurations, times)  # not (h, K)

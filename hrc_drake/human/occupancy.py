@@ -53,6 +53,7 @@ from hrc_drake.human.geometry import (
     circumscribed_arc,
     convex_hull,
     direction_mesh,
+    ring_directions,
     ring_mesh_adjacency,
     ring_mesh_topology,
 )
@@ -213,10 +214,12 @@ def predict_occupancy_slices(
 
     ``result[k]`` holds one polytope per limb (``model`` limb order) that
     contains every point the limb can occupy at any time in ``[0,
-    horizons[k]]``, exactly as :func:`predict_occupancy` with that horizon
-    would. The slices share one ring grid topology (the same vertex and face
-    counts for limbs that need no fitting). Raises ValueError as
-    :func:`predict_occupancy`, and for horizons that do not increase.
+    horizons[k]]``, as :func:`predict_occupancy` with that horizon would (each
+    slice's fits start from the slice before: the same polytopes up to rounding,
+    or a flip left). The slices share one ring grid (the same vertex and face
+    counts for limbs with no output fit), and much of their work. Raises
+    ValueError as :func:`predict_occupancy`, and for horizons that do not
+    increase.
     """
     horizons = np.asarray(horizons, dtype=float)
     if horizons.ndim != 1:
@@ -275,18 +278,16 @@ def _predict_body(model, p, horizons, base_model, human, settings) -> list[list[
         faces = np.empty((times.size, limbs, 2 * size, 3), dtype=np.int64)
         vertex_counts = np.empty((times.size, limbs), dtype=np.int64)
         face_counts = np.empty((times.size, limbs), dtype=np.int64)
-        smallest = predict_slices(
+        predict_slices(
             p, times, model.limits.rates(), kernel.boxes, kernel.cores, kernel.core_radii,
             kernel.has_core, kernel.active, kernel.axes, kernel.dofs, kernel.signs,
             kernel.angle_offsets, kernel.offsets, settings.max_arc, settings.arc_tolerance,
             settings.sample_up_to, kernel.capacity, kernel.mesh.directions,
             kernel.mesh.triangles, kernel.mesh.inverses, kernel.mesh.across, kernel.mesh.edges,
-            settings.fit_pruning, kernel.azimuths, kernel.elevations,
+            settings.fit_pruning, kernel.azimuths, kernel.elevations, kernel.directions,
             BASE_MODELS.index(base_model), settings.turn_cell, kernel.triangles,
-            kernel.mesh_faces, kernel.neighbours, kernel.across, kernel.edges,
-            settings.fit_above, vertices, faces, vertex_counts, face_counts)
-        if not smallest > 1e-9:  # pragma: no cover - the grid's gaps are below pi / 2
-            raise RuntimeError("degenerate ring grid")
+            kernel.inverses, kernel.mesh_faces, kernel.neighbours, kernel.across,
+            kernel.edges, settings.fit_above, vertices, faces, vertex_counts, face_counts)
         names, mesh_faces = kernel.names, kernel.mesh_faces
         for row, k in enumerate(np.flatnonzero(moving)):
             counts, drawn = vertex_counts[row].tolist(), face_counts[row].tolist()
@@ -318,7 +319,9 @@ class _KernelInputs:
     mesh: object
     azimuths: np.ndarray
     elevations: np.ndarray
+    directions: np.ndarray
     triangles: np.ndarray
+    inverses: np.ndarray
     mesh_faces: np.ndarray
     neighbours: np.ndarray
     across: np.ndarray
@@ -349,11 +352,16 @@ def _cached_kernel_inputs(model: HumanModel, key: tuple) -> _KernelInputs:
     triangles, mesh_faces, neighbours = ring_mesh_topology(azimuth_count, elevations.size)
     across, edges = ring_mesh_adjacency(azimuth_count, elevations.size)
     azimuths = np.arange(azimuth_count) * (2.0 * np.pi / azimuth_count)
+    directions = ring_directions(azimuths, elevations)
+    normals = directions[triangles]
+    if not np.linalg.det(normals).min() > 1e-9:  # pragma: no cover - gaps below pi / 2
+        raise ValueError("the ring grid folds: its azimuth and elevation steps are too wide")
     return _KernelInputs(
         plan.names, boxes, core_points, core_radii, has_core, plan.active, plan.axes, plan.dofs,
         plan.signs, plan.angle_offsets, plan.offsets,
         max(settings.sample_up_to, mesh.triangles.shape[0], 8), mesh, azimuths,
-        elevations, triangles, mesh_faces, neighbours, across, edges)
+        elevations, directions, triangles, np.linalg.inv(normals), mesh_faces, neighbours,
+        across, edges)
 
 
 def _sector_half_angle(base_model: str, turn: float) -> float:

@@ -137,7 +137,7 @@ def sub_arc_count(width, radius, max_arc, arc_tolerance) -> int:
 @njit(cache=True)
 def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offsets, intervals,
                 levels, max_arc, arc_tolerance, sample_up_to, directions, triangles, inverses,
-                across, edges, fit, centres, reaches) -> None:
+                across, edges, fit, warm, tris, adj, edg, alive, centres, reaches) -> None:
     """Sweep L limbs (in place) through their joints at levels 0 to ``levels - 1``, limb outwards.
 
     At level v every limb with ``active[v, l]`` turns about coordinate ``axes[v]``
@@ -148,8 +148,11 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
     replaced by the vertices of a polytope around its exact swept supports on
     the direction mesh (``directions``, ``triangles``, ``inverses``): the
     enclosing vertices, fitted by flips (:func:`fitted_vertices`, with the mesh's
-    ``across`` and ``edges``) if ``fit``. A set on the axis, or a range of zero
-    width, does not move.
+    ``across`` and ``edges``) if ``fit``. Each (limb, level)'s last fitted
+    triangulation is kept (``tris``, ``adj``, ``edg`` (L, levels, t, 3), ``alive``
+    (L, levels, t); ``warm`` (L, levels) says which hold one), so the next slice's
+    fit there starts from it: slices grow smoothly, and few flips are left. A set on
+    the axis, or a range of zero width, does not move.
 
     Each set also stays in a ball, ``centres`` (L, 3) and ``reaches`` (L,) on
     return (about the points; the caller adds a limb's radius): rotations keep a
@@ -163,10 +166,6 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
     scratch = np.empty((capacity, 3))
     support = np.empty(directions.shape[0])
     count_t = triangles.shape[0]
-    tris = np.empty((count_t, 3), dtype=np.int64)
-    adj = np.empty((count_t, 3), dtype=np.int64)
-    edg = np.empty((count_t, 3), dtype=np.int64)
-    alive = np.empty(count_t, dtype=np.bool_)
     fitted = np.empty((count_t, 3))
     rows = np.empty(count_t, dtype=np.int64)
     for limb in range(limbs):
@@ -212,12 +211,16 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
                     exact_swept_support(points[limb], count, axis, lower, upper, columns,
                                         support)
                     if fit:
-                        tris[:] = triangles
-                        adj[:] = across
-                        edg[:] = edges
-                        alive[:] = True
-                        fitted_vertices(directions, support, tris, adj, edg, alive, fitted)
-                        count = distinct_vertices(tris, adj, alive, fitted, points[limb], rows)
+                        if not warm[limb, v]:
+                            tris[limb, v] = triangles
+                            adj[limb, v] = across
+                            edg[limb, v] = edges
+                            alive[limb, v] = True
+                            warm[limb, v] = True
+                        fitted_vertices(directions, support, tris[limb, v], adj[limb, v],
+                                        edg[limb, v], alive[limb, v], fitted)
+                        count = distinct_vertices(tris[limb, v], adj[limb, v], alive[limb, v],
+                                                  fitted, points[limb], rows)
                     else:
                         enclosing_vertex_set(support, triangles, inverses, points[limb])
                         count = count_t
@@ -294,21 +297,6 @@ def enclosing_excess(vertices, support, directions, neighbours, out) -> None:
                           + vertices[limb, t, 2] * directions[k, 2])
                 worst = max(worst, height - support[limb, k])
         out[limb] = worst
-
-
-@njit(cache=True)
-def _ring_directions(azimuths, elevations, out) -> None:
-    """:func:`geometry.ring_directions` into ``out`` (2 + e * a, 3)."""
-    out[0, 0], out[0, 1], out[0, 2] = 0.0, 0.0, -1.0
-    out[1, 0], out[1, 1], out[1, 2] = 0.0, 0.0, 1.0
-    size = azimuths.shape[0]
-    for r in range(elevations.shape[0]):
-        c, s = np.cos(elevations[r]), np.sin(elevations[r])
-        for q in range(size):
-            row = 2 + r * size + q
-            out[row, 0] = c * np.cos(azimuths[q])
-            out[row, 1] = c * np.sin(azimuths[q])
-            out[row, 2] = s
 
 
 @njit(cache=True)
@@ -1017,9 +1005,9 @@ def reachable_intervals_batch(p, horizons, rates, out) -> None:
 def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, active, axes, dofs,
                    signs, angle_offsets, offsets, max_arc, arc_tolerance, sample_up_to, capacity,
                    mesh_directions, mesh_triangles, mesh_inverses, mesh_across, mesh_edges,
-                   fit_pruning, azimuths, elevations, base_model, turn_cell, triangles,
-                   mesh_faces, neighbours, ring_across, ring_edges, fit_above, vertices, faces,
-                   vertex_counts, face_counts) -> float:
+                   fit_pruning, azimuths, elevations, directions, base_model, turn_cell,
+                   triangles, inverses, mesh_faces, neighbours, ring_across, ring_edges,
+                   fit_above, vertices, faces, vertex_counts, face_counts) -> None:
     """Every limb's polytope at every horizon (K,) > 0 for one body at ``p``, world frame.
 
     Per horizon: the reachable intervals (:func:`reachable_intervals_batch`); each
@@ -1027,10 +1015,11 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
     one of its joints moves, from the two points and radius of its capsule
     (``cores``, ``core_radii``); swept through its joints below the torso
     (:func:`sweep_chain`), the torso and the turn and walk on one ring grid for
-    all horizons (``azimuths``, ``elevations``; :func:`ring_output`, each slice's
-    fits starting from the slice before; ``base_model`` 0 unicycle, 1
+    all horizons (``azimuths``, ``elevations``, their ``directions``, ``triangles``
+    and the triangles' ``inverses``; :func:`ring_output`, each slice's fits
+    starting from the slice before; ``base_model`` 0 unicycle, 1
     omnidirectional, 2 the paper's sector). Outputs (K, L, ...) as
-    :func:`ring_output`'s; returns the smallest triangle determinant of the grid.
+    :func:`ring_output`'s.
     """
     limbs, levels = boxes.shape[0], active.shape[0]
     count = horizons.shape[0]
@@ -1045,20 +1034,18 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
     balls = np.empty((limbs, 3))
     reaches = np.empty(limbs)
     last = levels - 1
-    directions = np.empty((2 + elevations.shape[0] * azimuths.shape[0], 3))
-    _ring_directions(azimuths, elevations, directions)
     size = triangles.shape[0]
+    pruned = mesh_triangles.shape[0]
+    warm = np.zeros((limbs, levels), dtype=np.bool_)
+    warm_tris = np.empty((limbs, levels, pruned, 3), dtype=np.int64)
+    warm_adj = np.empty((limbs, levels, pruned, 3), dtype=np.int64)
+    warm_edg = np.empty((limbs, levels, pruned, 3), dtype=np.int64)
+    warm_alive = np.empty((limbs, levels, pruned), dtype=np.bool_)
     fitted = np.zeros(limbs, dtype=np.bool_)
     tris = np.empty((limbs, size, 3), dtype=np.int64)
     adj = np.empty((limbs, size, 3), dtype=np.int64)
     edg = np.empty((limbs, size, 3), dtype=np.int64)
     alive = np.empty((limbs, size), dtype=np.bool_)
-    smallest = np.inf
-    inverses = np.empty((size, 3, 3))
-    for t in range(size):
-        a, b, c = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-        smallest = min(smallest, _triple(directions, a, b, c))
-        inverses[t] = np.linalg.inv(directions[triangles[t]])
     for k in range(count):
         box = intervals[k]
         for limb in range(limbs):
@@ -1078,8 +1065,8 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
             lower[limb], upper[limb] = min(a, b), max(a, b)
         sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offsets, box,
                     last, max_arc, arc_tolerance, sample_up_to, mesh_directions,
-                    mesh_triangles, mesh_inverses, mesh_across, mesh_edges, fit_pruning, balls,
-                    reaches)
+                    mesh_triangles, mesh_inverses, mesh_across, mesh_edges, fit_pruning, warm,
+                    warm_tris, warm_adj, warm_edg, warm_alive, balls, reaches)
         turn = 0.5 * (box[2, 1] - box[2, 0])
         walk = rates[0] * horizons[k]
         if base_model == 1:
@@ -1100,4 +1087,3 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
                 x, y = vertices[k, limb, v, 0], vertices[k, limb, v, 1]
                 vertices[k, limb, v, 0] = c * x - s * y + p[0]
                 vertices[k, limb, v, 1] = s * x + c * y + p[1]
-    return smallest
