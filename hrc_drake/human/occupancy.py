@@ -73,21 +73,25 @@ class SweepSettings:
     enough that its circumscribing polygon overshoots the arc by at most
     ``arc_tolerance`` (m; ``r (1 / cos(delta / 2) - 1)`` at radius r from the axis).
     A limb whose arc samples would exceed ``sample_up_to`` points is swept exactly
-    and replaced by the vertices of its fixed-normal polytope on the icosahedron's
-    vertices subdivided ``direction_subdivisions`` times (1: 42 normals, at most 80
-    vertices), fitted by flips if ``fit_pruning`` (else the enclosing vertices, up
-    to twice as loose at edges). Arm limbs are swept as the capsule around their box
-    if ``arm_cores`` (two points: fast), else as the box (eight: tighter).
+    along ``pruning_normals`` even directions (42: the subdivided icosahedron, at
+    most 80 vertices) and replaced by the vertices of that fixed-normal polytope,
+    fitted by flips if ``fit_pruning`` (else the enclosing vertices: 0.01-0.02 m
+    looser on the arms, measured, and 20 % faster). Arm limbs are swept as their
+    boxes, or as the capsule around them if ``arm_cores`` (two points instead of
+    eight; 0.03-0.08 m looser, measured).
 
     The torso joint, the turn and the walk act on support functions on one ring
-    grid for all slices: azimuth steps of at most ``heading_max_arc`` (rad, a
-    divisor of 90 deg rounds it down) on rings at ``elevations`` (degrees) plus the
-    poles, 2 + rings x azimuths normals and twice that less 4 vertices per limb.
-    The unicycle's final heading is split into parts of at most ``turn_cell``
-    (rad), each with the walk it allows. A limb whose enclosing vertices lie more
-    than ``fit_above`` (m) outside a neighbouring plane (a kink of its supports
-    inside a grid triangle, e.g. a box's tilted edge) gets the exact fixed-normal
-    polytope by flips, the next slices from its last triangulation.
+    grid for all slices: azimuth steps of at most ``heading_max_arc`` (rad; a
+    multiple of 4 azimuths, so the body's own normals are on it) on rings at
+    ``elevations`` (degrees) plus the poles: 2 + rings x azimuths normals, twice
+    that less 4 vertices per limb (192 by default). The unicycle's final heading is
+    split into parts of at most ``turn_cell`` (rad), each with the walk it allows
+    (45 deg: within 5 mm of 10 deg parts, measured). A limb whose enclosing
+    vertices lie more than ``fit_above`` (m) outside a neighbouring plane (a kink
+    of its supports inside a grid triangle, e.g. a box's tilted edge) gets the
+    exact fixed-normal polytope by flips, the next slices from its last
+    triangulation; off by default (inf): at most 0.01 m tighter, measured, for
+    about 40 % more time.
     """
 
     max_arc: float = float(np.radians(60.0))
@@ -362,15 +366,6 @@ def _cached_kernel_inputs(model: HumanModel, key: tuple) -> _KernelInputs:
         max(settings.sample_up_to, mesh.triangles.shape[0], 8), mesh, azimuths,
         elevations, directions, triangles, np.linalg.inv(normals), mesh_faces, neighbours,
         across, edges)
-
-
-def _sector_half_angle(base_model: str, turn: float) -> float:
-    """Half-angle of the base's sector about the heading (pi: a disk); see :func:`base_polygon`."""
-    if base_model == "omnidirectional":
-        return np.pi
-    if base_model == "unicycle":
-        return min(turn, np.pi)
-    return min(0.5 * turn, np.pi)
 
 
 def _limb_cores(model: HumanModel) -> dict:
