@@ -10,7 +10,7 @@ from hrc_drake.human.occupancy import (
     BASE_MODELS,
     SweepSettings,
     predict_occupancies,
-    predict_occupancy,
+    predict_occupancy_slices,
 )
 from hrc_drake.human.polytope import Occupancy, OccupancySlice
 from hrc_drake.human.poses import HumanPoses
@@ -111,9 +111,10 @@ class OccupancyPredictor(LeafSystem):
                 poses.configurations, ages, poses.ids, poses.bodies, poses.margins, strict=True
             ):
                 model = self._models.model(body, margin)
-                for layer, offset in zip(layers, ahead, strict=True):
-                    layer.extend(predict_occupancy(model, p, age + offset, self._base_model,
-                                                   human, self._settings))
+                for layer, polytopes in zip(layers, predict_occupancy_slices(
+                        model, p, age + ahead, self._base_model, human, self._settings),
+                        strict=True):
+                    layer.extend(polytopes)
             slices = tuple(OccupancySlice(now + offset, tuple(layer))
                            for offset, layer in zip(ahead, layers, strict=True))
             longest = float(ages.max() + ahead[-1]) if ages.size else 0.0
