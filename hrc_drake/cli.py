@@ -18,6 +18,10 @@ SUBCOMMANDS = {
         "hrc_drake.compare",
         "Every scenario under every speed law (occupancy, ssm, zone, none): table and plots.",
     ),
+    "campaign": (
+        "hrc_drake.campaign.command",
+        "Thousands of randomized workers per cell under each law, on Dask: report, worst draws.",
+    ),
     "demo": (
         "hrc_drake.demo",
         "Play the pick-and-place path in Meshcat under a constant or scripted speed scaling.",

@@ -81,17 +81,39 @@ class HumanModelConfig:
 
 
 @dataclass
+class SensorDropout:
+    """A window of scenario time (s) in which the tracker delivers nothing: the last
+    measurement is held and ages, as a body lost behind an occlusion."""
+
+    start: float = 0.0
+    duration: float = 0.0
+
+
+@dataclass
 class SensorConfig:
-    """The body tracker: sample ``rate`` (Hz) and ``latency`` (s, sample to delivery)."""
+    """The body tracker: sample ``rate`` (Hz), ``latency`` (s, sample to delivery) and
+    ``dropouts`` (windows with no delivery; none by default)."""
 
     rate: float = 30.0
     latency: float = 0.05
+    dropouts: list[SensorDropout] = field(default_factory=list)
 
     def validate(self, prefix: str = "scenario.sensor") -> None:
         if not _finite(self.rate) or self.rate <= 0.0:
             raise ValueError(f"{prefix}.rate must be > 0 (Hz), got {self.rate!r}")
         if not _finite(self.latency) or self.latency < 0.0:
             raise ValueError(f"{prefix}.latency must be >= 0 (s), got {self.latency!r}")
+        for i, dropout in enumerate(self.dropouts):
+            if not _finite(dropout.start) or dropout.start < 0.0:
+                raise ValueError(f"{prefix}.dropouts[{i}].start must be >= 0 (s), "
+                                 f"got {dropout.start!r}")
+            if not _finite(dropout.duration) or dropout.duration <= 0.0:
+                raise ValueError(f"{prefix}.dropouts[{i}].duration must be > 0 (s), "
+                                 f"got {dropout.duration!r}")
+
+    def dropout_windows(self) -> tuple[tuple[float, float], ...]:
+        """The dropouts as (start, end) pairs of scenario time (s)."""
+        return tuple((d.start, d.start + d.duration) for d in self.dropouts)
 
     @property
     def period(self) -> float:
@@ -116,17 +138,22 @@ class HumanWaypoint:
 class HumanScript:
     """One scripted human: a name and a timed list of waypoints, linear in between; or,
     instead of the waypoints, a recorded ``clip`` (``hrc_drake.tracking.clip``: the model
-    fitted to a BVH, ASF/AMC or JSON-lines file placed in the cell)."""
+    fitted to a BVH, ASF/AMC or JSON-lines file placed in the cell).
+
+    ``beyond_limits``: the script deliberately moves faster than the model's rate limits (a
+    campaign's degradation draws, ``hrc_drake.campaign``): its rates are not checked; its
+    joint limits and the unicycle's heading still are."""
 
     name: str = "worker"
     waypoints: list[HumanWaypoint] = field(default_factory=list)
     clip: ClipConfig | None = None
+    beyond_limits: bool = False
 
     def motion(self) -> PiecewiseLinearMotion:
         if self.clip is not None:
             fitted = self.clip_fit()
-            return PiecewiseLinearMotion(fitted.times + self.clip.start_time,
-                                         fitted.configurations)
+            return PiecewiseLinearMotion(fitted.times / self.clip.time_scale
+                                         + self.clip.start_time, fitted.configurations)
         return PiecewiseLinearMotion(
             [w.time for w in self.waypoints], [w.configuration() for w in self.waypoints]
         )
@@ -184,14 +211,14 @@ class HumanScript:
         for i, rate in enumerate(motion.rates()):
             where = f"{prefix}.waypoints[{i}] -> [{i + 1}]"
             speed = float(np.hypot(rate[0], rate[1]))
-            if speed > limits.v_max + 1e-9:
+            if speed > limits.v_max + 1e-9 and not self.beyond_limits:
                 raise ValueError(
                     f"{where}: walking speed {speed:.2f} m/s exceeds human.limits.v_max = "
                     f"{limits.v_max}"
                 )
             bounds = limits.rates()
             for j in range(THETA, CONFIGURATION_SIZE):
-                if abs(rate[j]) > bounds[j] + 1e-9:
+                if abs(rate[j]) > bounds[j] + 1e-9 and not self.beyond_limits:
                     raise ValueError(
                         f"{where}: rate of p[{j}] is {np.degrees(abs(rate[j])):.0f} deg/s, above "
                         f"the model's limit of {np.degrees(bounds[j]):.0f} deg/s"

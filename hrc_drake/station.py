@@ -118,6 +118,7 @@ def build_diagram(
                 sensor_period,
                 scenario.sensor.latency,
                 ids=tuple(range(len(scenario.humans))),
+                dropouts=scenario.sensor.dropout_windows(),
             )
         )
         human_names = tuple(script.name for script in scenario.humans)

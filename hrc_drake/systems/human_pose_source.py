@@ -5,7 +5,8 @@ interpolated (so the rates are constant between waypoints and easy to check
 against the model's limits). The simulated sensor samples the script at its
 rate and delivers each sample ``latency`` seconds late: at delivery time ``t``
 the output holds the configuration at ``t - latency``, stamped with
-``times = t - latency``. Before the script's first waypoint the worker stands
+``times = t - latency``. In a dropout window nothing is delivered: the last
+measurement is held and ages. Before the script's first waypoint the worker stands
 at it; after the last one, at the last.
 """
 
@@ -79,6 +80,7 @@ class ScriptedHumanPoseSource(LeafSystem):
         sensor_period: float,
         latency: float,
         ids: Sequence[object] = (),
+        dropouts: Sequence[tuple[float, float]] = (),
     ):
         super().__init__()
         if not (np.isfinite(sensor_period) and sensor_period > 0.0):
@@ -90,6 +92,7 @@ class ScriptedHumanPoseSource(LeafSystem):
         if len(self._ids) != len(self._motions):
             raise ValueError("ScriptedHumanPoseSource: one id per human script")
         self._latency = latency
+        self._dropouts = tuple((float(start), float(end)) for start, end in dropouts)
         count = len(self._motions)
         self._sample_size = count * CONFIGURATION_SIZE
         self._state = self.DeclareDiscreteState(self._sample(0.0))
@@ -114,9 +117,12 @@ class ScriptedHumanPoseSource(LeafSystem):
         return np.concatenate([flat, np.full(len(self._motions), measured)])
 
     def _update(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            self._sample(context.get_time())
-        )
+        t = context.get_time()
+        if any(start <= t < end for start, end in self._dropouts):
+            held = context.get_discrete_state(self._state).get_value()
+            discrete_state.get_mutable_vector(self._state).SetFromVector(held)
+            return
+        discrete_state.get_mutable_vector(self._state).SetFromVector(self._sample(t))
 
     def _calc_poses(self, context, output):
         state = context.get_discrete_state(self._state).get_value()

@@ -43,7 +43,8 @@ class ClipConfig:
     absolute path. ``place``: [x (m), y (m), yaw (deg)]. ``start_time`` (s): the scenario time
     at which the clip's first frame plays. ``fit_rate`` (Hz): frames are fitted at most this
     often (the tracker's rate is the natural choice). ``body``: in a recording with several
-    bodies, which one (default: the first seen).
+    bodies, which one (default: the first seen). ``time_scale``: the clip plays this many
+    times faster than recorded (0.5: half speed), from ``start_time``.
     """
 
     file: str = ""
@@ -52,6 +53,7 @@ class ClipConfig:
     start_time: float = 0.0
     fit_rate: float = 30.0
     body: int | None = None
+    time_scale: float = 1.0
 
     def path(self, name: str = "file") -> Path:
         value = Path(getattr(self, name))
@@ -77,6 +79,8 @@ class ClipConfig:
             raise ValueError(f"{prefix}.start_time must be finite, got {self.start_time!r}")
         if not _finite(self.fit_rate) or self.fit_rate <= 0.0:
             raise ValueError(f"{prefix}.fit_rate must be > 0 (Hz), got {self.fit_rate!r}")
+        if not _finite(self.time_scale) or self.time_scale <= 0.0:
+            raise ValueError(f"{prefix}.time_scale must be > 0, got {self.time_scale!r}")
 
 
 @dataclass(frozen=True)
