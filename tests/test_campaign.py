@@ -1,7 +1,7 @@
 """Campaigns (hrc_drake.campaign): drawing, the Dask runner, resuming, errors, the report.
 
 One LocalCluster with two worker processes (module fixture) runs every campaign here: two
-draws of a 2-second cell under two laws, twice with the same seed into two folders.
+draws of a 1-second cell under two laws, twice with the same seed into two folders.
 """
 
 import argparse
@@ -41,7 +41,7 @@ SPEC = "campaigns/case_study.yaml"
 
 def small_spec(**changes) -> CampaignSpec:
     spec = load_campaign(model_file(SPEC))
-    spec.draws, spec.duration, spec.worst = 2, 2.0, 1
+    spec.draws, spec.duration, spec.worst = 2, 1.0, 1
     for name, value in changes.items():
         setattr(spec, name, value)
     spec.validate()
@@ -173,7 +173,7 @@ def test_every_task_runs_on_the_cluster_and_is_written(campaigns):
     assert [(r["draw"], r["law"]) for r in rows] == [(d, law) for d in range(2)
                                                        for law in spec.laws]
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows]
-    assert all(r["duration"] == pytest.approx(2.0, abs=0.01) for r in rows)
+    assert all(r["duration"] == pytest.approx(1.0, abs=0.01) for r in rows)
     assert all(r["progress"] > 0.0 and math.isfinite(r["time_stopped"]) for r in rows)
     assert runs[0]["workers"] == 2
     assert _table(read_results(first / RESULTS_FILE)) == _table(rows)
@@ -201,7 +201,7 @@ def test_a_task_that_raises_is_an_error_row_and_is_retried(client, tmp_path):
     spec = small_spec(draws=1, laws=["ssm"])
     tasks = make_tasks(spec)
     broken = [replace(tasks[0], scenario_yaml=tasks[0].scenario_yaml.replace(
-        "duration: 2.0", "duration: -1.0"))]
+        "duration: 1.0", "duration: -1.0"))]
     rows = execute(broken, client)
     assert rows[0]["status"] == "error" and "scenario.duration must be > 0" in rows[0]["error"]
     # a worker-side failure outside the task's own guard (the function itself raises)
@@ -250,3 +250,19 @@ def test_a_worst_draw_replays_to_the_same_metrics(campaigns, tmp_path):
     assert summary["time_at_full_speed"] == pytest.approx(row["time_at_full_speed"], abs=1e-12)
     assert summary["cycles_completed"] == row["cycles_completed"]
     assert set(METRIC_FIELDS) <= set(row)
+
+
+def test_the_command_runs_a_campaign_and_refuses_bad_input(tmp_path, capsys):
+    from hrc_drake import cli
+
+    assert cli.main(["campaign", str(tmp_path / "missing.yaml")]) == 2
+    assert "no campaign spec" in capsys.readouterr().err
+    spec = str(model_file(SPEC))
+    assert cli.main(["campaign", spec, "--workers", "0"]) == 2
+    assert "--workers must be >= 1" in capsys.readouterr().err
+    output = tmp_path / "cli"
+    assert cli.main(["campaign", spec, "--draws", "1", "--duration", "1", "--workers", "1",
+                     "--output", str(output), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "# Campaign case_study" in out and "on 1 Dask workers" in out
+    assert (output / "report.md").is_file() and len(read_results(output / RESULTS_FILE)) == 2

@@ -63,6 +63,7 @@ def law_summary(rows: list[dict], law: str, group: str | None) -> dict:
         "contacts_at_rest": sum(r["contact_at_rest_time"] > 0.0 for r in ok),
         "upper_bound": contact_upper_bound(contacts, len(ok)),
         "clearance": _percentiles(r["min_clearance_moving"] for r in ok),
+        "never_moved": sum(not np.isfinite(r["min_clearance_moving"]) for r in ok),
         "progress": _percentiles(r["progress"] for r in ok),
         "stopped": _percentiles(r["time_stopped"] for r in ok),
         "mean_progress": float(np.mean([r["progress"] for r in ok])) if ok else math.nan,
@@ -104,7 +105,8 @@ def write_worst(spec: CampaignSpec, rows: list[dict], output: Path) -> list[Path
 def _histogram(rows, laws, key: str, xlabel: str, title: str, path: Path) -> Path:
     figure = Figure(figsize=(9, 3.6), dpi=110)
     axes = figure.subplots(1, 2, sharey=False)
-    for axis, group, label in ((axes[0], "within", "within the limits"), (axes[1], None, "all")):
+    for axis, group, label in ((axes[0], "within", "draws within the limits"),
+                               (axes[1], None, "all draws")):
         values = {law: np.array([r[key] for r in rows if r["law"] == law and r["status"] == "ok"
                                  and (group is None or r["group"] == group)
                                  and np.isfinite(r[key])]) for law in laws}
@@ -118,7 +120,7 @@ def _histogram(rows, laws, key: str, xlabel: str, title: str, path: Path) -> Pat
             axis.axvline(0.0, color="red", linewidth=1.0, linestyle="--")
         axis.set_xlabel(xlabel)
         axis.set_ylabel("draws")
-        axis.set_title(f"{title}: draws {label}", fontsize=9)
+        axis.set_title(f"{title}: {label}", fontsize=9)
         axis.legend(fontsize=8)
         axis.grid(alpha=0.3)
     figure.tight_layout()
@@ -146,7 +148,9 @@ def report_lines(spec: CampaignSpec, rows: list[dict], run: dict | None = None) 
              f"{spec.draws} draws (seed {spec.seed}) of {spec.duration:g} s on "
              f"`{spec.base_scenario}`, laws {', '.join(spec.laws)}. Contacts are with a moving "
              "robot; the bound is the Clopper-Pearson one-sided 95 % upper confidence bound on "
-             f"the rate of runs with one. Distributions: {percent}.", ""]
+             f"the rate of runs with one. Distributions: {percent} over the runs (a run whose "
+             "robot never moved has no clearance while moving and is left out of that one).",
+             ""]
     header = ("law", "runs", "errors", "contact moving", "rate bound (95 %)", "contact at rest",
               f"min clearance moving (m), {percent}", f"progress (cycles), {percent}",
               f"time stopped (s), {percent}")
@@ -157,9 +161,10 @@ def report_lines(spec: CampaignSpec, rows: list[dict], run: dict | None = None) 
                   "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         for law in spec.laws:
             s = law_summary(rows, law, group)
+            never = f" ({s['never_moved']} never moved)" if s["never_moved"] else ""
             lines.append(f"| {law} | {s['runs']} | {s['errors']} | {s['contacts_moving']} | "
-                         f"{s['upper_bound']:.4f} | {s['contacts_at_rest']} | {s['clearance']} | "
-                         f"{s['progress']} | {s['stopped']} |")
+                         f"{s['upper_bound']:.4f} | {s['contacts_at_rest']} | {s['clearance']}"
+                         f"{never} | {s['progress']} | {s['stopped']} |")
         lines.append("")
     errors = [r for r in rows if r["status"] != "ok"]
     if errors:

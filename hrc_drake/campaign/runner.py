@@ -200,7 +200,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     with LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
-                      dashboard_address=None, memory_limit=0) as cluster, \
+                      dashboard_address=":0", memory_limit=0) as cluster, \
             Client(cluster) as client:
         yield client
 

@@ -1,0 +1,125 @@
+# Campaign 'case_study', draw 8 (seed 14) under ssm: clearance among the worst.
+# Its row: progress 0.2016 cycles, min clearance moving 0.6808 m, at rest 0.0607 m, stopped 5.332 s.
+# Replay: hrc-drake simulate ssm_clearance_draw0008.yaml
+name: case_study_draw0008_ssm
+robot:
+  segments_file: irb140/segments.yaml
+path:
+  waypoints_deg:
+  - [0.0, 0.0, 0.0, 0.0, 90.0, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [34.99, 49.5, -4.05, 0.0, 44.55, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 47.27, -3.82, 0.0, 46.56, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  times: [0.0, 1.4, 2.2, 3.0, 4.6, 5.4, 6.2]
+  cycle_time: 8.0
+  waypoint_names: [home, above_rack, pick, above_rack, above_box, place, above_box]
+safety:
+  stopping_time: 0.5
+  margin: 0.05
+  hysteresis_threshold: 0.15
+  solver: clp
+  max_rise_rate: 2.0
+  rows: plane
+  semantics: stop_before_contact
+  slices: 6
+  law: ssm
+  ssm:
+    human_speed: 1.6
+    intrusion_distance: 0.85
+    sensor_uncertainty: 0.0
+    robot_uncertainty: 0.0
+  zone:
+    reach: 0.81
+    human_speed: 1.6
+    intrusion_distance: 0.85
+braking:
+  latency: 0.1
+  stop_time: 0.3
+  resume_time: 0.5
+control_period: 0.004
+human:
+  dimensions:
+    stature: 1.87
+    hip_height: 1.0
+    neck_height: 1.6
+    shoulder_height: 1.495
+    shoulder_width: 0.4
+    torso_width: 0.45
+    torso_depth: 0.29
+    head_length: 0.21
+    head_breadth: 0.165
+    head_height: 0.25
+    upper_arm_length: 0.4
+    upper_arm_radius: 0.065
+    forearm_length: 0.31
+    hand_length: 0.21
+    forearm_radius: 0.06
+    hip_breadth: 0.385
+    hip_depth: 0.3
+    stride_half_length: 0.4
+    stance_half_width: 0.25
+  limits:
+    v_max: 1.6
+    omega_max: 4.0
+    rho_rate_max: 2.5
+    alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
+  base_model: unicycle
+sensor:
+  rate: 29.4
+  latency: 0.056
+  dropouts:
+  - start: 7.652
+    duration: 0.275
+  - start: 2.966
+    duration: 0.232
+  - start: 1.486
+    duration: 0.258
+humans:
+- name: worker0
+  waypoints:
+  - time: 0.0
+    p: [2.1527, 1.0396, -16.608, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 0.173
+    p: [2.1527, 1.0396, -16.608, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 2.294
+    p: [2.1527, 1.0396, -165.625, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 3.358
+    p: [0.9162, 0.7227, -165.625, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 4.881
+    p: [0.9162, 0.7227, -40.187, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 7.856
+    p: [0.9162, 0.7227, -40.187, -24.281, 61.499, 87.372, 10.858, 53.547, 131.742,
+      110.406, 114.603, 173.073]
+  - time: 8.19
+    p: [0.9162, 0.7227, -40.187, -24.281, 61.499, 87.372, 10.858, 53.547, 131.742,
+      110.406, 114.603, 173.073]
+  - time: 9.986
+    p: [0.9162, 0.7227, -40.187, 73.726, 135.881, 86.99, 62.204, 95.203, 157.971,
+      57.493, 101.382, 71.217]
+  - time: 10.039
+    p: [0.9162, 0.7227, -40.187, 73.726, 135.881, 86.99, 62.204, 95.203, 157.971,
+      57.493, 101.382, 71.217]
+  - time: 11.079
+    p: [0.9162, 0.7227, -40.187, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  beyond_limits: false
+static_obstacles:
+- name: fence_back
+  center: [-1.2, 0.0, 0.9]
+  size: [0.05, 3.05, 1.8]
+- name: fence_left
+  center: [-0.45, 1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+- name: fence_right
+  center: [-0.45, -1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+irc5:
+  enabled: false
+  host: 127.0.0.1
+  port: 1025
+  period: 0.02
+duration: 8.0
+output_dir: ''
+replay_rate: 5.0

@@ -1,0 +1,135 @@
+# Campaign 'case_study', draw 13 (seed 14) under ssm: progress among the worst.
+# Its row: progress 0.1631 cycles, min clearance moving 0.5446 m, at rest 0.2542 m, stopped 6.296 s.
+# Replay: hrc-drake simulate ssm_progress_draw0013.yaml
+name: case_study_draw0013_ssm
+robot:
+  segments_file: irb140/segments.yaml
+path:
+  waypoints_deg:
+  - [0.0, 0.0, 0.0, 0.0, 90.0, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [34.99, 49.5, -4.05, 0.0, 44.55, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 47.27, -3.82, 0.0, 46.56, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  times: [0.0, 1.4, 2.2, 3.0, 4.6, 5.4, 6.2]
+  cycle_time: 8.0
+  waypoint_names: [home, above_rack, pick, above_rack, above_box, place, above_box]
+safety:
+  stopping_time: 0.5
+  margin: 0.05
+  hysteresis_threshold: 0.15
+  solver: clp
+  max_rise_rate: 2.0
+  rows: plane
+  semantics: stop_before_contact
+  slices: 6
+  law: ssm
+  ssm:
+    human_speed: 1.6
+    intrusion_distance: 0.85
+    sensor_uncertainty: 0.0
+    robot_uncertainty: 0.0
+  zone:
+    reach: 0.81
+    human_speed: 1.6
+    intrusion_distance: 0.85
+braking:
+  latency: 0.1
+  stop_time: 0.3
+  resume_time: 0.5
+control_period: 0.004
+human:
+  dimensions:
+    stature: 1.87
+    hip_height: 1.0
+    neck_height: 1.6
+    shoulder_height: 1.495
+    shoulder_width: 0.4
+    torso_width: 0.45
+    torso_depth: 0.29
+    head_length: 0.21
+    head_breadth: 0.165
+    head_height: 0.25
+    upper_arm_length: 0.4
+    upper_arm_radius: 0.065
+    forearm_length: 0.31
+    hand_length: 0.21
+    forearm_radius: 0.06
+    hip_breadth: 0.385
+    hip_depth: 0.3
+    stride_half_length: 0.4
+    stance_half_width: 0.25
+  limits:
+    v_max: 1.6
+    omega_max: 4.0
+    rho_rate_max: 2.5
+    alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
+  base_model: unicycle
+sensor:
+  rate: 28.35
+  latency: 0.053
+  dropouts:
+  - start: 7.961
+    duration: 0.144
+humans:
+- name: worker0
+  waypoints:
+  - time: 0.0
+    p: [2.6931, -0.3065, 54.281, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 0.799
+    p: [2.6931, -0.3065, 54.281, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 1.169
+    p: [2.6931, -0.3065, 174.217, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 1.692
+    p: [1.3572, -0.1712, 174.217, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 1.865
+    p: [1.3572, -0.1712, 117.941, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 2.301
+    p: [1.3572, -0.1712, 117.941, 41.377, 91.899, 64.945, 28.772, 73.084, -1.088,
+      136.906, -94.383, 29.935]
+  - time: 2.739
+    p: [1.3572, -0.1712, 117.941, 41.377, 91.899, 64.945, 28.772, 73.084, -1.088,
+      136.906, -94.383, 29.935]
+  - time: 3.142
+    p: [1.3572, -0.1712, 117.941, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 3.264
+    p: [1.3572, -0.1712, 80.85, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 3.688
+    p: [1.5461, 1.0016, 80.85, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 3.76
+    p: [1.5461, 1.0016, 102.246, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 4.279
+    p: [1.5461, 1.0016, 102.246, -4.594, 75.676, 53.664, -5.488, 53.274, 67.681, 39.605,
+      74.598, 29.898]
+  - time: 5.047
+    p: [1.5461, 1.0016, 102.246, -4.594, 75.676, 53.664, -5.488, 53.274, 67.681, 39.605,
+      74.598, 29.898]
+  - time: 5.303
+    p: [1.5461, 1.0016, 102.246, -15.341, 87.266, 67.518, 61.974, 65.782, 11.707,
+      -34.601, -8.87, 43.579]
+  - time: 5.533
+    p: [1.5461, 1.0016, 102.246, -15.341, 87.266, 67.518, 61.974, 65.782, 11.707,
+      -34.601, -8.87, 43.579]
+  - time: 5.902
+    p: [1.5461, 1.0016, 102.246, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  beyond_limits: true
+static_obstacles:
+- name: fence_back
+  center: [-1.2, 0.0, 0.9]
+  size: [0.05, 3.05, 1.8]
+- name: fence_left
+  center: [-0.45, 1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+- name: fence_right
+  center: [-0.45, -1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+irc5:
+  enabled: false
+  host: 127.0.0.1
+  port: 1025
+  period: 0.02
+duration: 8.0
+output_dir: ''
+replay_rate: 5.0
