@@ -27,6 +27,7 @@ from hrc_drake.campaign.runner import (
     execute,
     make_tasks,
     prepare_output,
+    read_executions,
     read_results,
     run_campaign,
 )
@@ -66,7 +67,7 @@ def campaigns(client, tmp_path_factory):
     first, second = tmp_path_factory.mktemp("first"), tmp_path_factory.mktemp("second")
     runs = [run_campaign(spec, folder, client=client) for folder in (first, second)]
     resumed = run_campaign(spec, first, client=client)
-    paths = write_report(spec, runs[0]["rows"], first, runs[0])
+    paths = write_report(spec, runs[0]["rows"], first)
     return spec, first, runs, resumed, paths
 
 
@@ -164,7 +165,8 @@ def test_clopper_pearson_bound():
 def _table(rows):
     """The rows without their wall time and host, in (draw, law) order."""
     rows = sorted(rows, key=lambda row: (row["draw"], row["law"]))
-    return [{k: v for k, v in row.items() if k not in ("wall_time", "host")} for row in rows]
+    return [{k: v for k, v in row.items() if k not in ("wall_time", "cpu_time", "host")}
+            for row in rows]
 
 
 def test_every_task_runs_on_the_cluster_and_is_written(campaigns):
@@ -230,7 +232,11 @@ def test_report_histograms_and_worst_draws_are_written(campaigns):
     assert all(path.stat().st_size > 0 for path in paths["histograms"])
     names = sorted(path.name for path in paths["worst"])
     assert len(names) == 2 * len(spec.laws)
-    assert any(name.startswith("occupancy_clearance_draw") for name in names)
+    assert any(name.startswith("occupancy_clearance_1_draw") for name in names)
+    assert "## Worst draws" in text and "`ssm_progress_1_draw" in text
+    executions = read_executions(first)
+    assert [e["tasks"] for e in executions] == [4]  # the resumed run ran nothing
+    assert "4 runs on 2 Dask workers" in text
 
 
 def test_a_worst_draw_replays_to_the_same_metrics(campaigns, tmp_path):
@@ -264,5 +270,5 @@ def test_the_command_runs_a_campaign_and_refuses_bad_input(tmp_path, capsys):
     assert cli.main(["campaign", spec, "--draws", "1", "--duration", "1", "--workers", "1",
                      "--output", str(output), "--no-progress"]) == 0
     out = capsys.readouterr().out
-    assert "# Campaign case_study" in out and "on 1 Dask workers" in out
+    assert "# Campaign case_study" in out and "2 runs on 1 Dask workers" in out
     assert (output / "report.md").is_file() and len(read_results(output / RESULTS_FILE)) == 2

@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from hrc_drake.campaign.report import report_lines, write_report
+    from hrc_drake.campaign.report import write_report
     from hrc_drake.campaign.runner import run_campaign
 
     try:
@@ -51,8 +51,8 @@ def main(args: argparse.Namespace) -> int:
     except (ValueError, FileNotFoundError, OSError) as error:
         print(f"hrc-drake campaign: {error}", file=sys.stderr)
         return 2
-    write_report(spec, run["rows"], output, run)
-    print("\n".join(report_lines(spec, run["rows"], run)))
+    paths = write_report(spec, run["rows"], output)
+    print(paths["report"].read_text(), end="")
     print(f"outputs in {output.resolve()}/")
     errors = sum(row["status"] != "ok" for row in run["rows"])
     return 1 if errors else 0

@@ -89,8 +89,10 @@ def write_worst(spec: CampaignSpec, rows: list[dict], output: Path) -> list[Path
     base = load_scenario(spec.base_scenario_path())
     paths = []
     for law in spec.laws:
+        ranks = {"clearance": 0, "progress": 0}
         for kind, row in worst_draws(rows, law, spec.worst):
-            path = folder / f"{law}_{kind}_draw{row['draw']:04d}.yaml"
+            ranks[kind] += 1
+            path = folder / f"{law}_{kind}_{ranks[kind]}_draw{row['draw']:04d}.yaml"
             header = (f"# Campaign {spec.name!r}, draw {row['draw']} (seed {spec.seed}) under "
                       f"{law}: {kind} among the worst.\n# Its row: progress {row['progress']:.4f}"
                       f" cycles, min clearance moving {row['min_clearance_moving']:.4f} m, at "
@@ -140,8 +142,9 @@ def write_histograms(rows: list[dict], laws, output: Path) -> list[Path]:
     ]
 
 
-def report_lines(spec: CampaignSpec, rows: list[dict], run: dict | None = None) -> list[str]:
-    """The Markdown of ``report.md``."""
+def report_lines(spec: CampaignSpec, rows: list[dict], executions=()) -> list[str]:
+    """The Markdown of ``report.md``; ``executions``: ``runner.read_executions`` of the
+    output folder (the wall time of each run of the campaign into it)."""
     percent = "/".join(f"p{p}" for p in PERCENTILES).replace("p0/", "min/").replace(
         "/p100", "/max")
     lines = [f"# Campaign {spec.name}", "",
@@ -173,24 +176,44 @@ def report_lines(spec: CampaignSpec, rows: list[dict], run: dict | None = None) 
         if len(errors) > 20:
             lines.append(f"- ... and {len(errors) - 20} more (runs.csv)")
         lines.append("")
+    if spec.worst:
+        lines += ["## Worst draws", "",
+                  "Replay one with `hrc-drake simulate worst/<file>` (same metrics).", "",
+                  "| file | group | min clearance moving (m) | progress (cycles) | "
+                  "time stopped (s) | workers (scripted + clips) |", "|---|---|---|---|---|---|"]
+        for law in spec.laws:
+            ranks = {"clearance": 0, "progress": 0}
+            for kind, r in worst_draws(rows, law, spec.worst):
+                ranks[kind] += 1
+                lines.append(f"| `{law}_{kind}_{ranks[kind]}_draw{r['draw']:04d}.yaml` | "
+                             f"{r['group']} | {r['min_clearance_moving']:.3f} | "
+                             f"{r['progress']:.3f} | {r['time_stopped']:.2f} | "
+                             f"{r['scripted']} + {r['clips']} |")
+        lines.append("")
     ok = [r for r in rows if r["status"] == "ok"]
-    if run is not None and ok:
+    if ok:
         simulated = sum(r["duration"] for r in ok)
-        lines += [f"{len(rows)} runs ({run['ran']} this time, on {run['workers']} Dask "
-                  f"workers), {simulated:.0f} s simulated; wall time this time "
-                  f"{run['wall_time']:.0f} s"
-                  + (f", {60.0 * run['ran'] / run['wall_time']:.1f} runs per minute"
-                     if run["ran"] and run["wall_time"] > 0 else "")
-                  + f"; {np.mean([r['wall_time'] for r in ok]):.1f} s of wall time per run "
-                    "on average.", ""]
+        lines += [f"{len(rows)} runs, {simulated:.0f} s simulated; per run "
+                  f"{np.mean([r['wall_time'] for r in ok]):.1f} s of wall time and "
+                  f"{np.mean([r['cpu_time'] for r in ok]):.1f} s of CPU on average.", ""]
+    for execution in executions:
+        minutes = execution["wall_time"] / 60.0
+        rate = execution["tasks"] / minutes if minutes > 0 else math.nan
+        lines.append(f"- {execution['started_utc']}: {execution['tasks']} runs on "
+                     f"{execution['workers']} Dask workers in {execution['wall_time']:.0f} s, "
+                     f"{rate:.1f} runs per minute")
+    if executions:
+        lines.append("")
     return lines
 
 
-def write_report(spec: CampaignSpec, rows: list[dict], output: Path,
-                 run: dict | None = None) -> dict:
-    """Write everything (module docstring); returns the paths."""
+def write_report(spec: CampaignSpec, rows: list[dict], output: Path) -> dict:
+    """Write everything (module docstring) from ``rows`` and the executions recorded in
+    ``output``; returns the paths."""
+    from hrc_drake.campaign.runner import read_executions
+
     output = Path(output)
     report = output / "report.md"
-    report.write_text("\n".join(report_lines(spec, rows, run)) + "\n")
+    report.write_text("\n".join(report_lines(spec, rows, read_executions(output))) + "\n")
     return {"report": report, "histograms": write_histograms(rows, spec.laws, output),
             "worst": write_worst(spec, rows, output)}

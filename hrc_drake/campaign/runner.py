@@ -33,8 +33,13 @@ DRAW_FIELDS = ("draw", "law", "group", "beyond_limits", "factor", "scripted", "c
 METRIC_FIELDS = ("duration", "progress", "time_at_full_speed", "time_stopped",
                  "min_clearance_moving", "min_clearance_at_rest", "contact_moving_time",
                  "contact_at_rest_time", "cycles_completed")
-RESULT_FIELDS = DRAW_FIELDS + ("status", "error") + METRIC_FIELDS + ("wall_time", "host")
-"""The columns of ``runs.csv``, in order."""
+RESULT_FIELDS = DRAW_FIELDS + ("status", "error") + METRIC_FIELDS + ("wall_time", "cpu_time",
+                                                                     "host")
+"""The columns of ``runs.csv``, in order (``wall_time`` and ``cpu_time``: s the task took, on
+the clock and in the worker process's CPU)."""
+EXECUTIONS_FILE = "executions.csv"
+EXECUTION_FIELDS = ("started_utc", "tasks", "workers", "wall_time")
+"""One row per execution of the campaign into the folder (a resumed one adds a row)."""
 
 
 @dataclass(frozen=True)
@@ -111,7 +116,7 @@ def run_task(task: Task) -> dict:
 
     from hrc_drake.scenario import Scenario
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     row = {name: getattr(task, name) for name in DRAW_FIELDS}
     try:
         scenario = yaml_load_typed(schema=Scenario, data=task.scenario_yaml)
@@ -120,6 +125,7 @@ def run_task(task: Task) -> dict:
     except Exception as error:  # a failed run is a result to report, not a lost one
         row.update(status="error", error=_error_text(error))
     row["wall_time"] = round(time.perf_counter() - start, 3)
+    row["cpu_time"] = round(time.process_time() - cpu, 3)
     row["host"] = socket.gethostname()
     return row
 
@@ -265,6 +271,7 @@ def run_campaign(spec: CampaignSpec, output: Path, scheduler: str | None = None,
     done = {key: row for key, row in prepare_output(spec, output).items()
             if row["status"] == "ok"}
     tasks = make_tasks(spec, skip=frozenset(done))
+    started = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     start = time.perf_counter()
     writer = _ResultsWriter(output / RESULTS_FILE)
     count = 0
@@ -276,8 +283,32 @@ def run_campaign(spec: CampaignSpec, output: Path, scheduler: str | None = None,
                 execute(tasks, used, writer, progress)
     finally:
         writer.close()
+    wall_time = time.perf_counter() - start
+    if tasks:
+        _append_execution(output / EXECUTIONS_FILE, [started, len(tasks), count,
+                                                      round(wall_time, 1)])
     rows = latest_rows(read_results(output / RESULTS_FILE))
     wanted = [(index, law) for index in range(spec.draws) for law in spec.laws]
     return {"rows": [rows[key] for key in wanted if key in rows], "ran": len(tasks),
-            "wall_time": time.perf_counter() - start, "workers": count}
+            "wall_time": wall_time, "workers": count}
+
+
+def _append_execution(path: Path, values: list) -> None:
+    new = not path.is_file()
+    with path.open("a", newline="") as stream:
+        writer = csv.writer(stream)
+        if new:
+            writer.writerow(EXECUTION_FIELDS)
+        writer.writerow(values)
+
+
+def read_executions(output: Path) -> list[dict]:
+    """The executions of the campaign in ``output`` (``EXECUTION_FIELDS``), oldest first."""
+    path = Path(output) / EXECUTIONS_FILE
+    if not path.is_file():
+        return []
+    with path.open(newline="") as stream:
+        return [{"started_utc": row["started_utc"], "tasks": int(row["tasks"]),
+                 "workers": int(row["workers"]), "wall_time": float(row["wall_time"])}
+                for row in csv.DictReader(stream)]
 
