@@ -54,9 +54,10 @@ def humans(count: int, rng) -> list:
     return polytopes
 
 
-def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6)):
+def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6), plan=0.0, more=3):
     """Slices of ``count`` workers ``distance`` m from the base, facing it, measured 0.05 s
-    ago: slice k covers (0.5 + 1/30) k / K s ahead (the predictor's spacing)."""
+    ago: slice k covers (0.5 + 1/30) k / K s ahead (the predictor's spacing), then ``more``
+    slices out to ``plan`` s longer (a planned slow-down's)."""
     from hrc_drake.human import HumanModel, predict_occupancies
 
     model = HumanModel()
@@ -70,21 +71,27 @@ def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6)):
         p[4:6] = rng.uniform(0.0, 1.0, size=2)
         configurations.append(p)
     ahead = (TS + 1 / 30) * np.arange(1, slices + 1) / slices
+    if plan > 0.0:
+        ahead = np.r_[ahead, ahead[-1] + plan * np.arange(1, more + 1) / more]
     return [(offset, predict_occupancies(model, configurations, 0.05 + offset))
             for offset in ahead]
 
 
-def bench_certificate(kinematics, path, slices: int, rng) -> None:
-    """The plane rows' certificate in a closed loop with the braking model."""
+def bench_certificate(kinematics, path, slices: int, rng, slow_down: float = 0.0) -> None:
+    """The plane rows' certificate in a closed loop with the braking model (and with a
+    planned slow-down of ``slow_down`` s: a second certificate each step)."""
     period, braking = 0.004, BrakingConfig()
     pending_count = braking.delay_steps(period)
-    reach = (pending_count + 3 + np.ceil(braking.stop_time / period)) * period
+    longest = max(braking.stop_time, slow_down)
+    reach = (pending_count + 3 + np.ceil(longest / period)) * period
     start = time.perf_counter()
     table = PathSweepTable(kinematics, path, period, reach)
-    print(f"plane rows, {slices} slices: path table built in "
+    plan = f", planned slow-down {slow_down} s" if slow_down else ""
+    print(f"plane rows, {slices} slices{plan}: path table built in "
           f"{(time.perf_counter() - start) * 1e3:.0f} ms")
     for count in (1, 2, 4):
-        sliced = sliced_humans(count, slices, rng)
+        sliced = sliced_humans(count, slices, rng,
+                               plan=max(slow_down - braking.stop_time, 0.0))
         start = time.perf_counter()
         obstacles = SlicedObstacles(sliced)
         stack = (time.perf_counter() - start) * 1e3
@@ -92,7 +99,7 @@ def bench_certificate(kinematics, path, slices: int, rng) -> None:
               f"slices, stacked once per occupancy update in {stack:.2f} ms")
         for solver in SOLVERS:
             certifier = MotionCertifier(table, kinematics.clearance, braking, period,
-                                        solver=solver)
+                                        solver=solver, slow_down_time=slow_down)
             tau, applied, command = 0.0, 1.0, 1.0
             pending = np.ones(pending_count)
             samples, deltas = [], []
@@ -100,8 +107,9 @@ def bench_certificate(kinematics, path, slices: int, rng) -> None:
                 now = (step % 8) * period  # eight steps per occupancy update, as at 30 Hz
                 begin = time.perf_counter()
                 r_a, r_b, _, _ = kinematics.evaluate(path.value(tau).ravel())
-                result = certifier.certify(now, tau, np.concatenate((r_a, r_b)), applied,
-                                           pending, command, obstacles, 2.0 * period)
+                result = certifier.command(now, tau, np.concatenate((r_a, r_b)), applied,
+                                           pending, command, obstacles, False, 0.15,
+                                           2.0 * period)
                 samples.append(time.perf_counter() - begin)
                 deltas.append(result.delta)
                 tau = (tau + applied * period) % path.end_time()
@@ -121,6 +129,8 @@ def percentiles(samples) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--slices", type=int, default=6, help="occupancy slices (plane rows)")
+    parser.add_argument("--slow-down", type=float, default=0.0,
+                        help="safety.slow_down_time (s; 0: off), timed beside the default")
     args = parser.parse_args()
     load = os.getloadavg()[0]
     print(f"load average {load:.1f} on "
@@ -139,7 +149,10 @@ def main() -> None:
         samples.append(time.perf_counter() - begin)
     print(f"IRB 140: {m} segments; {STEPS} steps along the path; "
           f"Jacobians alone {percentiles(samples)}")
-    bench_certificate(kinematics, path, args.slices, rng)
+    bench_certificate(kinematics, path, args.slices, np.random.default_rng(1))
+    if args.slow_down:  # the same workers
+        bench_certificate(kinematics, path, args.slices, np.random.default_rng(1),
+                          args.slow_down)
     print("paper rows (keep_out, Ts at the commanded speed):")
     for count in (1, 2, 4, 8):
         polytopes = humans(count, rng)

@@ -292,6 +292,10 @@ class Scenario:
         self.safety.validate(f"{prefix}.safety")
         self.braking.validate(f"{prefix}.braking")
         self.braking.check_within(self.safety.stopping_time, f"{prefix}.braking")
+        if 0.0 < self.safety.slow_down_time <= self.braking.stop_time:
+            raise ValueError(
+                f"{prefix}.safety.slow_down_time ({self.safety.slow_down_time} s) must exceed "
+                f"{prefix}.braking.stop_time ({self.braking.stop_time} s), or be 0 (off)")
         if not _finite(self.control_period) or self.control_period <= 0.0:
             raise ValueError(
                 f"{prefix}.control_period must be > 0 (s), got {self.control_period!r}"

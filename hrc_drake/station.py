@@ -82,6 +82,18 @@ class StationHandles:
     human_visualizer: HumanOccupancyVisualizer | None = None
 
 
+def plan_slices(scenario: Scenario) -> dict:
+    """The occupancy slices a planned slow-down needs (``safety.slow_down_time``), as the
+    predictor's keyword arguments: out to the stopping time lengthened by how much longer
+    the planned descent is than the controller's stop (the same margin over the motion)."""
+    safety = scenario.safety
+    if not (safety.law == "occupancy" and safety.slow_down_time > 0.0):
+        return {}
+    longer = safety.slow_down_time - scenario.braking.stop_time
+    return {"plan_horizon": safety.stopping_time + max(longer, 0.0),
+            "plan_slices": safety.slow_down_slices}
+
+
 def make_irc5_output(scenario: Scenario, path) -> LeafSystem:
     """The ``Irc5Output`` for ``scenario.irc5`` (imported only when the link is on)."""
     from hrc_drake.irc5.client import Irc5ClientConfig
@@ -135,6 +147,7 @@ def build_diagram(
             sensor_period,
             scenario.human.base_model,
             slices=scenario.safety.slices if scenario.safety.rows == "plane" else 1,
+            **plan_slices(scenario),
             **background,
         ),
     )

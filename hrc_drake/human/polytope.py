@@ -46,7 +46,8 @@ class Occupancy:
     command 0. ``horizon`` is the longest prediction horizon used (s).
     ``slices`` (increasing times) resolve it in time: slice k holds every point the
     humans can reach up to its time, and every slice lists the same limbs in the same
-    order; ``polytopes`` are the last slice's (the whole horizon).
+    order; ``polytopes`` are the slice of the whole stopping horizon (the last one,
+    unless slices for a planned slow-down follow it: `OccupancyPredictor`).
     """
 
     polytopes: tuple = ()

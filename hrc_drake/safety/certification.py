@@ -57,9 +57,11 @@ class SlicedObstacles:
     ``static`` are the cell's obstacles. ``group`` (P,) gives each stacked polytope's
     slice (``STATIC`` for the cell's), ``index`` its index within its slice (static ones
     after the slice's polytopes, as the `SpeedScaling` binding output counts them).
+    ``whole`` is the slice of the whole stopping horizon (the last unless slices for a
+    planned slow-down follow it), the one ``min_distance`` is measured to.
     """
 
-    def __init__(self, slices: Sequence, static: Sequence = ()):
+    def __init__(self, slices: Sequence, static: Sequence = (), whole: int = -1):
         self.times = np.array([float(time) for time, _ in slices])
         if self.times.size and not np.all(np.diff(self.times) > 0.0):
             raise ValueError(f"slice times must increase, got {self.times.tolist()}")
@@ -95,6 +97,9 @@ class SlicedObstacles:
             self.ranges[k] = (int(where[0]), int(where[-1]) + 1) if where.size else (0, 0)
         if not self.per_slice:  # nobody in the cell: no slice constrains the motion
             self.times = np.zeros(0)
+        if not -len(slices) <= whole < max(len(slices), 1):
+            raise ValueError(f"whole must index one of the {len(slices)} slices, got {whole}")
+        self.whole = whole % self.times.size if self.times.size else STATIC
         #: Each slice's [begin, end) as arrays, for the kernel.
         self.slice_ranges = tuple(
             np.array([self.ranges[k][i] for k in range(self.times.size)], dtype=np.int64)
@@ -107,11 +112,13 @@ class MotionCertifier:
     ``table`` is the path's `PathSweepTable`, ``clearance`` (m,) each segment's
     (radius + margin), ``braking`` the controller's response, ``period`` the control
     period, ``semantics`` one of `SEMANTICS`, ``solver`` "clp" or "closed_form".
+    ``slow_down_time`` (s, 0: off; else above ``braking.stop_time``): plan every
+    slow-down as our own descent to rest over that time (`command`).
     """
 
     def __init__(self, table: PathSweepTable, clearance, braking: BrakingConfig,
                  period: float, semantics: str = "stop_before_contact",
-                 solver: str = "closed_form"):
+                 solver: str = "closed_form", slow_down_time: float = 0.0):
         if semantics not in SEMANTICS:
             raise ValueError(f"semantics must be one of {SEMANTICS}, got {semantics!r}")
         if solver not in SOLVERS:
@@ -119,6 +126,17 @@ class MotionCertifier:
         if not (math.isfinite(period) and period > 0.0):
             raise ValueError(f"period must be > 0, got {period!r}")
         braking.validate("braking")
+        if slow_down_time and not (math.isfinite(slow_down_time)
+                                   and slow_down_time > braking.stop_time):
+            raise ValueError(f"slow_down_time must exceed the braking's stop_time "
+                             f"({braking.stop_time!r} s), got {slow_down_time!r}")
+        if slow_down_time and semantics != "stop_before_contact":
+            raise ValueError("slow_down_time needs the semantics 'stop_before_contact'")
+        #: The planned descent as a controller that ramps down over ``slow_down_time``:
+        #: once commanded, our own descent is what the controller applies (it is slower
+        #: than the controller's own ramp, so the ramp never cuts it short).
+        self.plan = (BrakingConfig(braking.latency, float(slow_down_time), braking.resume_time)
+                     if slow_down_time else None)
         self.table = table
         self.clearance = np.asarray(clearance, dtype=float)
         self.braking = braking
@@ -142,14 +160,42 @@ class MotionCertifier:
         and stop again at the sensor rate. Arguments as `certify`.
         """
         pending = np.asarray(pending, dtype=float).reshape(-1)
+        pairs = self.new_pairs(obstacles) if isinstance(obstacles, SlicedObstacles) else None
         at_rest = stopped and command <= 0.0 and applied <= 0.0 and not np.any(pending > 0.0)
         if at_rest and hysteresis > 0.0:
             margin = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
-                                  hysteresis)
+                                  hysteresis, pairs=pairs)
             if not margin.delta > 0.0:
                 return ScalingResult(0.0, margin.min_distance, margin.binding,
                                      "held by the hysteresis", margin.binding_slice)
-        return self.certify(now, tau, ends, applied, pending, command, obstacles, rise)
+        result = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
+                              pairs=pairs)
+        if self.plan is None or not result.delta > 0.0:
+            return result
+        return self._follow_plan(result, now, tau, ends, applied, pending, command, obstacles,
+                                 rise, pairs)
+
+    def _follow_plan(self, certified: ScalingResult, now, tau, ends, applied, pending,
+                     command, obstacles, rise, pairs) -> ScalingResult:
+        """The certified command, lowered to the planned slow-down where that asks for less.
+
+        The plan: ``delta`` now, then a descent to rest at ``1 / slow_down_time`` per
+        second. Its largest certified ``delta`` (against every slice, the plan slices
+        included) is taken, but never less than last step's command less one period of
+        descent: a plan once begun is followed down, not dropped in a jump. Only ever
+        lowers ``certified`` (the controller-stop certificate), so it cannot make a
+        command less safe; its rows are solved in closed form (the LP's exact solution:
+        a policy needs no second solver).
+        """
+        planned = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
+                               stop=self.plan, closed_form=True, pairs=pairs)
+        descent = command - self.period / self.plan.stop_time
+        delta = min(certified.delta, max(planned.delta, descent))
+        if delta >= certified.delta:
+            return certified
+        binding = planned if planned.delta >= descent else certified
+        return ScalingResult(max(delta, 0.0), certified.min_distance, binding.binding,
+                             "slowing down as planned", binding.binding_slice)
 
     def _constraints(self, now: float, obstacles: SlicedObstacles, profile: StopProfile):
         """The constraints of this step as arrays for `certify_motion` (`step_constraints`)."""
@@ -159,7 +205,8 @@ class MotionCertifier:
 
     def certify(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
                 command: float, obstacles: SlicedObstacles, rise: float = np.inf,
-                extra_clearance: float = 0.0) -> ScalingResult:
+                extra_clearance: float = 0.0, stop: BrakingConfig | None = None,
+                closed_form: bool = False, pairs=None) -> ScalingResult:
         """The largest certified ``delta`` in [0, 1] at clock time ``now``.
 
         ``tau`` is the path parameter now, ``ends`` (2m, 3) the segments' end points there
@@ -169,7 +216,11 @@ class MotionCertifier:
         above ``command`` in one step (smooth resumption); a command below the slowest
         override the ramp allows next (`StopProfile.lo`) moves the robot as that one
         does, so the rise counts from there. ``extra_clearance`` (m) is added to every
-        segment's clearance (the hysteresis asks with a margin). ``binding`` names the
+        segment's clearance (the hysteresis asks with a margin). ``stop`` is how the motion
+        ends after ``delta`` (default: the controller's own stop, ``braking``; the
+        committed overrides always follow ``braking``); ``closed_form`` skips the LP
+        solver; ``pairs`` (`new_pairs`) shares the pairs' distances and separating planes
+        between calls with the same ``ends`` and ``obstacles``. ``binding`` names the
         slice's limb (or a static obstacle after the slice's polytopes); the slice is in
         ``binding_slice``; ``status`` is "ok", "at rest" (nothing committed, nothing
         certified above 0), or why delta is 0.
@@ -191,22 +242,29 @@ class MotionCertifier:
             raise ValueError(f"rise must be >= 0, got {rise!r}")
         try:
             return self._certify(now, tau, ends, applied, pending, command, obstacles, rise,
-                                 extra_clearance)
+                                 extra_clearance, stop or self.braking, closed_form, pairs)
         except Exception as error:  # fail safe: any trouble stops the robot
             return ScalingResult.failed(f"error: {type(error).__name__}: {error}")
 
-    def _certify(self, now, tau, ends, applied, pending, command, obstacles, rise, extra):
-        table, m = self.table, self.segment_count
+    def new_pairs(self, obstacles: SlicedObstacles) -> tuple[np.ndarray, np.ndarray]:
+        """Room for every (segment, polytope) pair's distance (-1: not computed yet) and
+        separating plane, for `certify`'s ``pairs``."""
+        size = (self.segment_count, obstacles.count)
+        return np.full(size, -1.0), np.zeros((*size, 4))
+
+    def _certify(self, now, tau, ends, applied, pending, command, obstacles, rise, extra,
+                 stop, closed_form, pairs):
+        table = self.table
         profile = StopProfile(
             committed_overrides(applied, pending, command, self.period, self.braking),
-            self.period, self.braking)
+            self.period, stop)
         upper = min(1.0, max(min(max(command, 0.0), 1.0), profile.lo) + rise)
         constraints = self._constraints(now, obstacles, profile)
         count = constraints[0].size
         bounds = np.empty(count)
         pair_segment = np.empty(count, dtype=np.int64)
         pair_polytope = np.empty(count, dtype=np.int64)
-        exact = np.full((m, obstacles.count), -1.0)
+        exact, planes = pairs if pairs is not None else self.new_pairs(obstacles)
         clearance = self.clearance + extra
         offset = table.offset(tau)
         first = int(np.floor(offset / table.spacing))
@@ -215,16 +273,19 @@ class MotionCertifier:
                        obstacles.sizes, obstacles.low, obstacles.high, *constraints,
                        profile.committed, profile.cumulative, self.period, profile.down,
                        profile.final_override(upper), bounds, pair_segment, pair_polytope,
-                       exact)
+                       exact, planes)
         # Each bound on the override x as a row on the command: delta <= b.
         rows = np.array([profile.command_bound(b) for b in bounds.tolist()])
-        delta, status = self._solve(rows, upper)
-        # The whole horizon's occupancy (the last slice) and the cell, stacked after it.
-        last = obstacles.times.size - 1
-        begin = obstacles.ranges[last if last >= 0 else STATIC][0]
-        min_distance = nearest_free_distance(
+        delta, status = self._solve(rows, upper, None if closed_form else self._lp)
+        # The whole stopping horizon's occupancy and the cell (stacked after the slices).
+        ranges = [obstacles.ranges[obstacles.whole]]
+        if obstacles.whole == obstacles.times.size - 1:  # the cell's follow it
+            ranges = [(ranges[0][0], obstacles.count)]
+        elif obstacles.whole != STATIC:
+            ranges.append(obstacles.ranges[STATIC])
+        min_distance = min(nearest_free_distance(
             ends, clearance, obstacles.vertices, obstacles.starts, obstacles.sizes,
-            obstacles.low, obstacles.high, begin, obstacles.count, exact)
+            obstacles.low, obstacles.high, begin, end, exact) for begin, end in ranges)
         binding, binding_slice = None, -1
         tightest = int(rows.argmin()) if rows.size else 0
         if rows.size and rows[tightest] < upper and rows[tightest] <= delta + 1e-9:
@@ -235,14 +296,16 @@ class MotionCertifier:
         return ScalingResult(delta, float(max(min_distance, 0.0)), binding, status,
                              binding_slice)
 
-    def _solve(self, bounds: np.ndarray, upper: float) -> tuple[float, str]:
-        """The LP over the rows ``delta <= bounds``; 0 with a status when none certifies."""
+    @staticmethod
+    def _solve(bounds: np.ndarray, upper: float, lp) -> tuple[float, str]:
+        """The LP over the rows ``delta <= bounds`` (``lp``, or None: in closed form); 0
+        with a status when none certifies."""
         smallest = float(bounds.min()) if bounds.size else np.inf
         if not smallest >= 0.0:
             return 0.0, "no certified motion: the stop certified before"
-        if self._lp is None:
+        if lp is None:
             return min(upper, smallest), "ok"
-        solution = self._lp.solve_normalised(np.minimum(bounds, 2.0), upper)
+        solution = lp.solve_normalised(np.minimum(bounds, 2.0), upper)
         if solution.status != "ok":
             return 0.0, solution.status
         return solution.delta, "ok"

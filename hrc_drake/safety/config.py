@@ -40,6 +40,15 @@ class SafetyConfig:
     horizon (1 for keep_out suffices; more slices follow the stop more closely).
     With ``rows: plane`` the scenario's ``braking`` must be the controller's measured
     response: the certificate relies on it instead of on ``stopping_time``.
+    ``slow_down_time`` (s): 0 (the default) takes the largest certified delta at every
+    step, so a robot at full speed meets a worker with a full stop. Above the braking's
+    ``stop_time``, the law also plans every slow-down as a descent to rest over
+    ``slow_down_time`` (commanded by us, followed by the controller after its latency),
+    certified like the stop against ``slow_down_slices`` more occupancy slices predicted
+    that far; the command then falls at most ``1 / slow_down_time`` per second, unless
+    the controller-stop certificate (the safety, unchanged) asks for less. A slow-down,
+    not a switch: it only ever lowers the certified command (plane rows and
+    stop_before_contact only).
     ``law``: the speed law, ``occupancy`` (this project's, the default), ``ssm`` (ISO/TS
     15066 speed and separation monitoring, parameters in ``ssm``), ``zone`` (a stop zone,
     ``zone``) or ``none`` (full speed whatever the humans do: a reference for comparisons,
@@ -54,6 +63,8 @@ class SafetyConfig:
     rows: str = "plane"
     semantics: str = "stop_before_contact"
     slices: int = 6
+    slow_down_time: float = 0.0
+    slow_down_slices: int = 3
     law: str = "occupancy"
     ssm: SsmConfig = field(default_factory=SsmConfig)
     zone: ZoneConfig = field(default_factory=ZoneConfig)
@@ -78,6 +89,17 @@ class SafetyConfig:
         if not isinstance(self.slices, int) or isinstance(self.slices, bool) or not (
                 1 <= self.slices <= 32):
             raise ValueError(f"{prefix}.slices must be an integer in 1..32, got {self.slices!r}")
+        if not (np.isfinite(self.slow_down_time) and 0.0 <= self.slow_down_time <= 10.0):
+            raise ValueError(f"{prefix}.slow_down_time must be in [0, 10] s, "
+                             f"got {self.slow_down_time!r}")
+        if not isinstance(self.slow_down_slices, int) or isinstance(
+                self.slow_down_slices, bool) or not 1 <= self.slow_down_slices <= 32:
+            raise ValueError(f"{prefix}.slow_down_slices must be an integer in 1..32, "
+                             f"got {self.slow_down_slices!r}")
+        if self.slow_down_time > 0.0 and (self.rows, self.semantics) != (
+                "plane", "stop_before_contact"):
+            raise ValueError(f"{prefix}.slow_down_time needs rows 'plane' and semantics "
+                             f"'stop_before_contact'")
         if self.law not in LAWS:
             raise ValueError(f"{prefix}.law must be one of {LAWS}, got {self.law!r}")
         self.ssm.validate(f"{prefix}.ssm")

@@ -46,33 +46,55 @@ def box_gap(ends, i, m, low, high, j) -> float:
 
 
 @njit(cache=True)
-def first_violation(ends, i, m, clearance, samples, first, pad, block, limit):
-    """(distance, first violating sample) of segment i against the polytope ``block``: the
-    index (from ``first``) of the first sample, below ``limit``, at which an end point's
-    travel along the separating direction, plus the table's ``pad``, exceeds its slack;
-    ``limit`` when none does. Touching sets violate at 0."""
+def separating_plane(ends, i, m, block, plane):
+    """Segment i's distance to the polytope ``block``; writes GJK's separating plane into
+    ``plane`` (4,): the unit normal n pointing from the polytope to the segment and the
+    polytope's support along it, ``max n . y`` (n = 0 for touching sets)."""
     d, x = segment_hull_separation(ends[i], ends[m + i], block)
     norm = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) ** 0.5
+    plane[:] = 0.0
     if d <= 0.0 or norm <= 0.0:
-        return d, 0
+        return d
     n0, n1, n2 = -x[0] / norm, -x[1] / norm, -x[2] / norm
     top = -np.inf
     for k in range(block.shape[0]):
         value = n0 * block[k, 0] + n1 * block[k, 1] + n2 * block[k, 2]
         if value > top:
             top = value
+    plane[0], plane[1], plane[2], plane[3] = n0, n1, n2, top
+    return d
+
+
+@njit(cache=True)
+def first_breaking_sample(ends, i, m, clearance, samples, first, pad, d, plane, limit):
+    """The index (from ``first``) of the first sample, below ``limit``, at which an end
+    point of segment i travels along the ``plane``'s normal, plus the table's ``pad``,
+    further than its slack; ``limit`` when none does. Touching sets break at 0."""
+    n0, n1, n2, top = plane[0], plane[1], plane[2], plane[3]
+    if d <= 0.0 or n0 * n0 + n1 * n1 + n2 * n2 <= 0.0:
+        return 0
     found = limit
     for e in (i, m + i):
         level = n0 * ends[e, 0] + n1 * ends[e, 1] + n2 * ends[e, 2]
         slack = level - top - clearance[i] - pad[e]
         if slack < 0.0:
-            return d, 0
+            return 0
         for s in range(found):
             w = samples[e, first + s]
             if level - (n0 * w[0] + n1 * w[1] + n2 * w[2]) > slack:
                 found = s
                 break
-    return d, found
+    return found
+
+
+@njit(cache=True)
+def first_violation(ends, i, m, clearance, samples, first, pad, block, limit):
+    """(distance, first violating sample) of segment i against the polytope ``block``
+    (`separating_plane`, then `first_breaking_sample`)."""
+    plane = np.empty(4)
+    d = separating_plane(ends, i, m, block, plane)
+    return d, first_breaking_sample(ends, i, m, clearance, samples, first, pad, d, plane,
+                                    limit)
 
 
 @njit(cache=True)
@@ -112,7 +134,7 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
                    vertices, starts, sizes, low, high,
                    c_begin, c_end, c_start, c_stop, c_rest,
                    committed, cumulative, period, down, x_up,
-                   bounds, pair_segment, pair_polytope, exact):
+                   bounds, pair_segment, pair_polytope, exact, planes):
     """Runs every constraint of one step; returns the largest certified free-period
     override ``x`` (at most ``x_up``; below the ramp's lowest it certifies nothing).
 
@@ -121,7 +143,9 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
     ``c_start`` on. ``committed``/``cumulative`` are the `StopProfile`'s. Writes per
     constraint its bound on ``x`` (``inf`` when it does not limit it up to the value
     reached when it was checked) and the limiting pair, and ``exact`` (m, P) every
-    distance computed (-1 elsewhere).
+    distance computed (-1 elsewhere) with its separating plane in ``planes`` (m, P, 4).
+    Pairs already in ``exact`` are not computed again: calls for the same segment ends
+    and polytopes (another motion, another clearance) share them.
     """
     m = clearance.shape[0]
     # Direction-free bound on each segment's travel over the first s + 1 samples.
@@ -157,9 +181,10 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
                     break
                 if box_gap(ends, i, m, low, high, j) - clearance[i] >= reach[i, limit - 1]:
                     continue
-                d, found = first_violation(ends, i, m, clearance, samples, first, pad, block,
-                                           limit)
-                exact[i, j] = d
+                if exact[i, j] < 0.0:
+                    exact[i, j] = separating_plane(ends, i, m, block, planes[i, j])
+                found = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
+                                              exact[i, j], planes[i, j], limit)
                 if found < limit:
                     limit = found
                     pair_segment[c], pair_polytope[c] = i, j

@@ -31,7 +31,11 @@ class OccupancyPredictor(LeafSystem):
     cached. With ``slices = K`` the occupancy is also resolved in time
     (``Occupancy.slices``): slice k, k = 1..K, holds everything each human can reach by
     the absolute time ``t + (stopping_time + period) * k / K``, predicted from its
-    measurement over ``that time - times[i]``; the last slice is the whole horizon.
+    measurement over ``that time - times[i]``; slice K is the whole horizon (``polytopes``).
+    With ``plan_horizon`` > ``stopping_time``, ``plan_slices`` more slices follow, evenly
+    spaced up to ``t + plan_horizon + period``: what a planned slow-down to rest over
+    that longer time must stay clear of (``SafetyConfig.slow_down_time``); they do not
+    change the first K or ``polytopes``.
     Fail safe: invalid poses, a measurement more than
     ``future_tolerance`` ahead of the clock, or any error give
     ``Occupancy.invalid()``, which stops the robot.
@@ -55,6 +59,8 @@ class OccupancyPredictor(LeafSystem):
         settings: SweepSettings | None = None,
         future_tolerance: float = 1e-3,
         slices: int = 1,
+        plan_horizon: float = 0.0,
+        plan_slices: int = 0,
     ):
         super().__init__()
         if not (np.isfinite(stopping_time) and stopping_time > 0.0):
@@ -65,7 +71,21 @@ class OccupancyPredictor(LeafSystem):
             raise ValueError(f"base_model must be one of {BASE_MODELS}, got {base_model!r}")
         if not (isinstance(slices, int) and slices >= 1):
             raise ValueError(f"slices must be an integer >= 1, got {slices!r}")
-        self._fractions = np.arange(1, slices + 1) / slices
+        if not (isinstance(plan_slices, int) and plan_slices >= 0
+                and np.isfinite(plan_horizon) and plan_horizon >= 0.0):
+            raise ValueError(f"plan_slices must be an integer >= 0 and plan_horizon a finite "
+                             f"number >= 0, got {plan_slices!r} and {plan_horizon!r}")
+        if plan_slices and plan_horizon <= stopping_time:
+            raise ValueError(f"plan_horizon ({plan_horizon!r}) must exceed the stopping time "
+                             f"({stopping_time!r}) for plan slices")
+        whole = stopping_time + period
+        #: Each slice's time after the prediction's clock time (s); slice K-1 is the whole
+        #: stopping horizon.
+        self._ahead = np.concatenate([
+            whole * np.arange(1, slices + 1) / slices,
+            whole + (plan_horizon - stopping_time) * np.arange(1, plan_slices + 1)
+            / max(plan_slices, 1)])
+        self._whole = slices - 1
         if not (np.isfinite(future_tolerance) and future_tolerance >= 0.0):
             raise ValueError(f"future_tolerance must be >= 0, got {future_tolerance!r}")
         self._model = model
@@ -105,7 +125,7 @@ class OccupancyPredictor(LeafSystem):
             if np.any(times > now + self._future_tolerance):
                 return Occupancy.invalid()
             ages = np.maximum(now - times, 0.0)
-            ahead = (self._stopping_time + self._period) * self._fractions  # (K,)
+            ahead = self._ahead  # (K + plan_slices,)
             layers = [[] for _ in ahead]
             for p, age, human, body, margin in zip(
                 poses.configurations, ages, poses.ids, poses.bodies, poses.margins, strict=True
@@ -118,7 +138,7 @@ class OccupancyPredictor(LeafSystem):
             slices = tuple(OccupancySlice(now + offset, tuple(layer))
                            for offset, layer in zip(ahead, layers, strict=True))
             longest = float(ages.max() + ahead[-1]) if ages.size else 0.0
-            return Occupancy(polytopes=slices[-1].polytopes, horizon=longest, valid=True,
+            return Occupancy(polytopes=slices[self._whole].polytopes, horizon=longest, valid=True,
                              slices=slices)
         except Exception:  # noqa: BLE001 - any failure must stop the robot, not the diagram
             return Occupancy.invalid()

@@ -108,11 +108,13 @@ class SpeedScaling(LeafSystem):
                 raise ValueError("SpeedScaling with rows 'plane' needs the path and the braking")
             braking.check_within(config.stopping_time, "braking")
             pending = braking.delay_steps(self._period)
-            reach = (pending + 3 + np.ceil(braking.stop_time / self._period)) * self._period
+            longest = max(braking.stop_time, config.slow_down_time)
+            reach = (pending + 3 + np.ceil(longest / self._period)) * self._period
             table = PathSweepTable(segment_kinematics, path,
                                    min(PATH_TABLE_SPACING, self._period), reach, cyclic)
             self._certifier = MotionCertifier(table, self._clearance, braking, self._period,
-                                              config.semantics, config.solver)
+                                              config.semantics, config.solver,
+                                              config.slow_down_time)
         else:
             self._solver = SpeedScalingSolver(len(segment_kinematics.names), config.solver)
         # Load the compiled GJK now, not in the first control period of a real-time run.
@@ -153,9 +155,11 @@ class SpeedScaling(LeafSystem):
             if self._plane:
                 slices = occupancy.slices or (
                     ((float("inf"), occupancy.polytopes),) if occupancy.polytopes else ())
-                self._prepared = SlicedObstacles(
-                    [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices],
-                    self._static)
+                pairs = [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices]
+                # The whole stopping horizon's slice (plan slices may follow it).
+                whole = next((k for k, (_, polytopes) in enumerate(pairs)
+                              if polytopes is occupancy.polytopes), -1)
+                self._prepared = SlicedObstacles(pairs, self._static, whole)
             else:
                 self._prepared = PreparedObstacles(tuple(key) + self._static)
             self._prepared_for = key
