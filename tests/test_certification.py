@@ -86,9 +86,11 @@ def certificate_cases(draw):
             direction, distance, growth)
 
 
-@settings(deadline=None, max_examples=40, suppress_health_check=[HealthCheck.too_slow])
-@given(case=certificate_cases())
-def test_certified_motion_stays_clear_of_each_slice_while_it_moves(case):
+@settings(deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow])
+@given(case=certificate_cases(), foreign=st.booleans())
+def test_certified_motion_stays_clear_of_each_slice_while_it_moves(case, foreign):
+    """``foreign``: the certifier first certifies against other polytopes, so the planes it
+    remembers (and tries first) belong to other sets: any direction must stay sound."""
     (tau, applied, pending, command, slices, spacing, offset, semantics, seed, direction,
      distance, growth) = case
     rng = np.random.default_rng(seed)
@@ -102,6 +104,11 @@ def test_certified_motion_stays_clear_of_each_slice_while_it_moves(case):
     fence = np.array([[-1.2, -1.5, 0.0], [-1.2, 1.5, 0.0], [-1.2, 0.0, 1.8], [-1.25, 0, 0.9]])
     certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD, semantics)
     obstacles = SlicedObstacles(layers, [fence])
+    if foreign:
+        elsewhere = ends[M - 1] + rng.normal(size=3) * 0.5
+        others = [(t, [random_polytope(rng, elsewhere, 0.2)]) for t, _ in layers]
+        certifier.certify(0.0, tau, ends, applied, pending, command,
+                          SlicedObstacles(others, [fence + rng.normal(size=3)]))
     result = certifier.certify(0.0, tau, ends, applied, pending, command, obstacles)
     assert 0.0 <= result.delta <= 1.0
     if result.status != "ok":
@@ -122,6 +129,68 @@ def test_certified_motion_stays_clear_of_each_slice_while_it_moves(case):
         worst = clearance_between(taus[step], taus[step + 1], current + [fence],
                                   KINEMATICS.clearance)
         assert worst >= -1e-9, (step, worst)
+
+
+@settings(deadline=None, max_examples=40, suppress_health_check=[HealthCheck.too_slow])
+@given(case=certificate_cases(), steps=st.integers(1, 40))
+def test_the_steps_after_a_certified_one_certify_its_continuation(case, steps):
+    """Recursive feasibility on one occupancy: following a certified command, each later
+    step certifies at least the stop it committed to (never "no certified motion"), also
+    when the command sat exactly on its bound (rounding at that boundary was a bug)."""
+    (tau, applied, pending, command, slices, spacing, offset, _, seed, direction,
+     distance, growth) = case
+    rng = np.random.default_rng(seed)
+    ends = ends_at(tau)
+    norm = np.linalg.norm(direction)
+    direction = direction / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
+    centre = ends[M - 1] + direction * distance
+    base = random_polytope(rng, centre, 0.1)
+    times = 0.45 + offset + spacing * np.arange(1, slices + 1)
+    obstacles = SlicedObstacles([(t, [base + (base - centre) * growth * k])
+                                 for k, t in enumerate(times)])
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD)
+    pending = list(pending)
+    first = certifier.certify(0.0, tau, ends, applied, pending, command, obstacles)
+    if first.status != "ok":
+        return  # nothing certified to continue
+    delta = first.delta
+    for step in range(1, steps + 1):
+        tau += PERIOD * applied
+        applied = step_override(applied, pending[0], PERIOD, BRAKING)
+        pending, command = pending[1:] + [command], delta
+        result = certifier.certify(step * PERIOD, tau, ends_at(tau), applied, pending,
+                                   command, obstacles)
+        assert not result.status.startswith("no certified motion"), (step, result)
+        delta = result.delta
+
+
+def test_from_full_speed_the_continuation_of_a_tight_stop_stays_certified():
+    """From full speed the ramp's progress is a whole number of table samples, so a tight
+    command's stop ends exactly on a sample: rounding there turned the next step's
+    continuation into "nothing certified" (7 of these 81 approaches before the fix)."""
+    tau = 3.8
+    ends = ends_at(tau)
+    ahead = ends_at(tau + 0.05)[2 * M - 1] - ends[2 * M - 1]
+    ahead /= np.linalg.norm(ahead)
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD)
+    noise = np.random.default_rng(0).uniform(-0.05, 0.05, (8, 3))
+    followed = 0
+    for distance in np.linspace(0.2, 1.0, 81):
+        box = ends[2 * M - 1] + distance * ahead + noise
+        obstacles = SlicedObstacles([(0.09 * k, [box]) for k in range(1, 7)])
+        t, applied, pending, command = tau, 1.0, [1.0] * PENDING, 1.0
+        result = certifier.certify(0.0, t, ends, applied, pending, command, obstacles)
+        if result.status != "ok":
+            continue
+        followed += 1
+        for step in range(1, 60):
+            t += PERIOD * applied
+            applied = step_override(applied, pending[0], PERIOD, BRAKING)
+            pending, command = pending[1:] + [command], result.delta
+            result = certifier.certify(step * PERIOD, t, ends_at(t), applied, pending,
+                                       command, obstacles)
+            assert not result.status.startswith("no certified motion"), (distance, step)
+    assert followed > 40
 
 
 def test_a_near_obstacle_slows_the_robot_and_a_far_one_does_not():

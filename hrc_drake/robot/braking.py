@@ -25,6 +25,10 @@ from hrc_drake.robot.ramp import (
     ramp_progress,
 )
 
+#: How far below the slowest reachable override a bound may fall by rounding alone
+#: (`StopProfile.command_bound`); the overrides are of order 1.
+BOUND_ROUNDING = 1e-9
+
 
 @dataclass
 class BrakingConfig:
@@ -141,7 +145,14 @@ class StopProfile:
 
     def command_bound(self, x_max: float) -> float:
         """The largest command ``delta`` whose ``x`` is at most ``x_max``: ``inf`` when every
-        command is, ``-inf`` when none is."""
+        command is, ``-inf`` when none is.
+
+        A bound within `BOUND_ROUNDING` below ``lo`` is ``lo``: when the step before
+        certified exactly its bound, continuing its stop lands on this step's bound, and
+        rounding must not turn the continuation of a certified stop into "nothing
+        certified" (the certificate's budget keeps a margin for it, ``_STRICT``)."""
         if x_max >= self.hi:
             return np.inf
-        return x_max if x_max >= self.lo else -np.inf
+        if x_max >= self.lo:
+            return x_max
+        return self.lo if x_max >= self.lo - BOUND_ROUNDING else -np.inf

@@ -144,6 +144,7 @@ class MotionCertifier:
         self.semantics = semantics
         self.solver = solver
         self._lp = ClpScalingLp() if solver == "clp" else None
+        self._memory = np.zeros((0, 0, 3))
         self.segment_count = self.clearance.size
         if table.samples.shape[0] != 2 * self.segment_count:
             raise ValueError("the path table and the clearances disagree on the segments")
@@ -246,11 +247,21 @@ class MotionCertifier:
         except Exception as error:  # fail safe: any trouble stops the robot
             return ScalingResult.failed(f"error: {type(error).__name__}: {error}")
 
-    def new_pairs(self, obstacles: SlicedObstacles) -> tuple[np.ndarray, np.ndarray]:
-        """Room for every (segment, polytope) pair's distance (-1: not computed yet) and
-        separating plane, for `certify`'s ``pairs``."""
+    def new_pairs(self, obstacles: SlicedObstacles) -> tuple:
+        """Room for every (segment, polytope) pair's distance (-1: not computed yet), GJK's
+        separating plane and the remembered direction's plane (NaN: not yet), for
+        `certify`'s ``pairs``."""
         size = (self.segment_count, obstacles.count)
-        return np.full(size, -1.0), np.zeros((*size, 4))
+        return np.full(size, -1.0), np.zeros((*size, 4)), np.full((*size, 4), np.nan)
+
+    def _memory_for(self, obstacles: SlicedObstacles) -> np.ndarray:
+        """The directions that certified furthest, per (segment, polytope), kept from step to
+        step (`certify_motion`); any direction is a valid plane, so a new occupancy keeps
+        them as first guesses, and only a change in the number of polytopes starts over."""
+        size = (self.segment_count, obstacles.count, 3)
+        if self._memory.shape != size:
+            self._memory = np.zeros(size)
+        return self._memory
 
     def _certify(self, now, tau, ends, applied, pending, command, obstacles, rise, extra,
                  stop, closed_form, pairs):
@@ -264,7 +275,7 @@ class MotionCertifier:
         bounds = np.empty(count)
         pair_segment = np.empty(count, dtype=np.int64)
         pair_polytope = np.empty(count, dtype=np.int64)
-        exact, planes = pairs if pairs is not None else self.new_pairs(obstacles)
+        exact, planes, recalled = pairs if pairs is not None else self.new_pairs(obstacles)
         clearance = self.clearance + extra
         offset = table.offset(tau)
         first = int(np.floor(offset / table.spacing))
@@ -273,7 +284,7 @@ class MotionCertifier:
                        obstacles.sizes, obstacles.low, obstacles.high, *constraints,
                        profile.committed, profile.cumulative, self.period, profile.down,
                        profile.final_override(upper), bounds, pair_segment, pair_polytope,
-                       exact, planes)
+                       exact, planes, self._memory_for(obstacles), recalled)
         # Each bound on the override x as a row on the command: delta <= b.
         rows = np.array([profile.command_bound(b) for b in bounds.tolist()])
         delta, status = self._solve(rows, upper, None if closed_form else self._lp)

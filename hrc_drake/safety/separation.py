@@ -28,9 +28,11 @@ from hrc_drake.safety.gjk import segment_hull_distance, segment_hull_separation
 #: by tests/test_separation.py.
 KERNEL_SOURCES = {"safety/gjk.py": "93b965b8abd36438", "robot/ramp.py": "8d79b488b7789b03"}
 
-#: Progress (s of path time) taken off an allowed progress: strictly below the sample that
-#: broke a slack.
-_STRICT = 1e-12
+#: Progress (s of path time) taken off an allowed progress: strictly inside the half
+#: spacing the last sample that holds covers, by more than a bound on ``x`` rounded by
+#: `hrc_drake.robot.braking.BOUND_ROUNDING` can move the robot (that times the stop's
+#: length, under 1 s): a few nanometres at the robot's speeds.
+_STRICT = 1e-9
 
 
 @njit(cache=True)
@@ -88,6 +90,20 @@ def first_breaking_sample(ends, i, m, clearance, samples, first, pad, d, plane, 
 
 
 @njit(cache=True)
+def support_along(block, normal, plane) -> None:
+    """``plane`` (4,) = (``normal``, the polytope's support along it, ``max n . y``): a
+    separating plane of any direction is a valid one (the polytope lies below it), so a
+    direction that separated once can be tried again, on the same polytope or another."""
+    n0, n1, n2 = normal[0], normal[1], normal[2]
+    top = -np.inf
+    for k in range(block.shape[0]):
+        value = n0 * block[k, 0] + n1 * block[k, 1] + n2 * block[k, 2]
+        if value > top:
+            top = value
+    plane[0], plane[1], plane[2], plane[3] = n0, n1, n2, top
+
+
+@njit(cache=True)
 def first_violation(ends, i, m, clearance, samples, first, pad, block, limit):
     """(distance, first violating sample) of segment i against the polytope ``block``
     (`separating_plane`, then `first_breaking_sample`)."""
@@ -134,7 +150,7 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
                    vertices, starts, sizes, low, high,
                    c_begin, c_end, c_start, c_stop, c_rest,
                    committed, cumulative, period, down, x_up,
-                   bounds, pair_segment, pair_polytope, exact, planes):
+                   bounds, pair_segment, pair_polytope, exact, planes, memory, recalled):
     """Runs every constraint of one step; returns the largest certified free-period
     override ``x`` (at most ``x_up``; below the ramp's lowest it certifies nothing).
 
@@ -146,6 +162,15 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
     distance computed (-1 elsewhere) with its separating plane in ``planes`` (m, P, 4).
     Pairs already in ``exact`` are not computed again: calls for the same segment ends
     and polytopes (another motion, another clearance) share them.
+
+    ``memory`` (m, P, 3) holds, per pair, the direction that certified the furthest
+    progress in an earlier step (zero: none). It is tried first, with its support on
+    this step's polytope (in ``recalled`` (m, P, 4), NaN until computed): a separating
+    plane certifies the same samples from wherever the robot is, so the step after a
+    certified one certifies at least the rest of its motion (on the same polytopes);
+    GJK's plane from the current position, which may tilt towards the obstacle as the
+    robot nears it, is computed only when the remembered one breaks too early, and
+    remembered when it goes further.
     """
     m = clearance.shape[0]
     # Direction-free bound on each segment's travel over the first s + 1 samples.
@@ -181,15 +206,29 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
                     break
                 if box_gap(ends, i, m, low, high, j) - clearance[i] >= reach[i, limit - 1]:
                     continue
-                if exact[i, j] < 0.0:
-                    exact[i, j] = separating_plane(ends, i, m, block, planes[i, j])
-                found = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
-                                              exact[i, j], planes[i, j], limit)
+                found = -1
+                mem = memory[i, j]
+                if mem[0] != 0.0 or mem[1] != 0.0 or mem[2] != 0.0:
+                    if np.isnan(recalled[i, j, 3]):
+                        support_along(block, mem, recalled[i, j])
+                    found = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
+                                                  np.inf, recalled[i, j], limit)
+                if found < limit:
+                    if exact[i, j] < 0.0:
+                        exact[i, j] = separating_plane(ends, i, m, block, planes[i, j])
+                    own = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
+                                                exact[i, j], planes[i, j], limit)
+                    if own > found:
+                        found = own
+                        memory[i, j] = planes[i, j, :3]
+                        recalled[i, j] = planes[i, j]
                 if found < limit:
                     limit = found
                     pair_segment[c], pair_polytope[c] = i, j
         if limit < checked:
-            budget = (first + limit - 1) * spacing - offset - _STRICT
+            # Up to half a spacing past the last sample that holds: the table's pad
+            # covers every point within half a spacing of a sample.
+            budget = (first + limit - 0.5) * spacing - offset - _STRICT
             bounds[c] = ramp_largest_override(committed, cumulative, c_start[c], c_stop[c],
                                               budget, down, period)
             best = min(best, bounds[c])
