@@ -5,7 +5,9 @@
 The same tasks (draws of ``models/campaigns/case_study.yaml`` under its laws) run on each
 cluster size. Every worker first runs one warm-up task (loading the compiled kernels from
 numba's cache), not timed; then all tasks are timed from submission to the last result.
-Prints runs per minute, the speed-up over one worker, and each run's wall time (p50, p99).
+Prints runs per minute, the speed-up over one worker, each run's wall time (p50, p99) and
+its CPU time in the worker process (p50): on a machine shared with other jobs, wall time
+above CPU time is time the worker waited for a core.
 """
 
 import argparse
@@ -42,11 +44,13 @@ def main() -> None:
             wall = time.perf_counter() - start
         errors = sum(row["status"] != "ok" for row in rows)
         per_run = np.array([row["wall_time"] for row in rows if "wall_time" in row])
+        cpu = np.array([row["cpu_time"] for row in rows if "cpu_time" in row])
         rate = 60.0 * len(rows) / wall
         baseline = baseline or rate
         print(f"{workers} worker(s): {len(rows)} runs in {wall:6.1f} s = {rate:5.1f} runs/min "
               f"(x{rate / baseline:.2f}); per run p50 {np.percentile(per_run, 50):.1f} s, "
-              f"p99 {np.percentile(per_run, 99):.1f} s; {errors} errors; load average "
+              f"p99 {np.percentile(per_run, 99):.1f} s, CPU p50 {np.percentile(cpu, 50):.1f} s; "
+              f"{errors} errors; load average "
               f"{os.getloadavg()[0]:.1f}")
 
 

@@ -201,10 +201,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
         with Client(scheduler) as client:
             yield client
         return
+    from hrc_drake.realtime import THREAD_VARIABLES
+
     count = workers or os.cpu_count() or 1
-    # One BLAS thread per worker process (inherited by the spawned workers).
-    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    # One BLAS/OpenMP/numba thread per worker process (the spawned workers inherit it).
+    for name in THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
     with LocalCluster(n_workers=count, threads_per_worker=1, processes=True,
                       dashboard_address=":0", memory_limit=0) as cluster, \
             Client(cluster) as client:

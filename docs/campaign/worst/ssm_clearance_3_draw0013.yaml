@@ -1,6 +1,6 @@
 # Campaign 'case_study', draw 13 (seed 14) under ssm: clearance among the worst.
 # Its row: progress 0.1631 cycles, min clearance moving 0.5446 m, at rest 0.2542 m, stopped 6.296 s.
-# Replay: hrc-drake simulate ssm_clearance_draw0013.yaml
+# Replay: hrc-drake simulate ssm_clearance_3_draw0013.yaml
 name: case_study_draw0013_ssm
 robot:
   segments_file: irb140/segments.yaml
@@ -25,6 +25,8 @@ safety:
   rows: plane
   semantics: stop_before_contact
   slices: 6
+  slow_down_time: 0.0
+  slow_down_slices: 3
   law: ssm
   ssm:
     human_speed: 1.6

@@ -1,6 +1,6 @@
 # Campaign 'case_study', draw 11 (seed 14) under occupancy: progress among the worst.
 # Its row: progress 0.0000 cycles, min clearance moving inf m, at rest 0.4367 m, stopped 8.004 s.
-# Replay: hrc-drake simulate occupancy_progress_draw0011.yaml
+# Replay: hrc-drake simulate occupancy_progress_1_draw0011.yaml
 name: case_study_draw0011_occupancy
 robot:
   segments_file: irb140/segments.yaml
@@ -25,6 +25,8 @@ safety:
   rows: plane
   semantics: stop_before_contact
   slices: 6
+  slow_down_time: 0.0
+  slow_down_slices: 3
   law: occupancy
   ssm:
     human_speed: 1.6

@@ -1,7 +1,7 @@
 name: case_study
 base_scenario: scenarios/case_study.yaml
 laws: [occupancy, ssm]
-draws: 20
+draws: 200
 seed: 14
 duration: 8.0
 workers:

@@ -1,0 +1,141 @@
+# Campaign 'case_study', draw 95 (seed 14) under occupancy: clearance among the worst.
+# Its row: progress 0.2504 cycles, min clearance moving 0.4888 m, at rest 0.0878 m, stopped 5.084 s.
+# Replay: hrc-drake simulate occupancy_clearance_1_draw0095.yaml
+name: case_study_draw0095_occupancy
+robot:
+  segments_file: irb140/segments.yaml
+path:
+  waypoints_deg:
+  - [0.0, 0.0, 0.0, 0.0, 90.0, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [34.99, 49.5, -4.05, 0.0, 44.55, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 47.27, -3.82, 0.0, 46.56, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  times: [0.0, 1.4, 2.2, 3.0, 4.6, 5.4, 6.2]
+  cycle_time: 8.0
+  waypoint_names: [home, above_rack, pick, above_rack, above_box, place, above_box]
+safety:
+  stopping_time: 0.5
+  margin: 0.05
+  hysteresis_threshold: 0.15
+  solver: clp
+  max_rise_rate: 2.0
+  rows: plane
+  semantics: stop_before_contact
+  slices: 6
+  slow_down_time: 0.0
+  slow_down_slices: 3
+  law: occupancy
+  ssm:
+    human_speed: 1.6
+    intrusion_distance: 0.85
+    sensor_uncertainty: 0.0
+    robot_uncertainty: 0.0
+  zone:
+    reach: 0.81
+    human_speed: 1.6
+    intrusion_distance: 0.85
+braking:
+  latency: 0.1
+  stop_time: 0.3
+  resume_time: 0.5
+control_period: 0.004
+human:
+  dimensions:
+    stature: 1.87
+    hip_height: 1.0
+    neck_height: 1.6
+    shoulder_height: 1.495
+    shoulder_width: 0.4
+    torso_width: 0.45
+    torso_depth: 0.29
+    head_length: 0.21
+    head_breadth: 0.165
+    head_height: 0.25
+    upper_arm_length: 0.4
+    upper_arm_radius: 0.065
+    forearm_length: 0.31
+    hand_length: 0.21
+    forearm_radius: 0.06
+    hip_breadth: 0.385
+    hip_depth: 0.3
+    stride_half_length: 0.4
+    stance_half_width: 0.25
+  limits:
+    v_max: 1.6
+    omega_max: 4.0
+    rho_rate_max: 2.5
+    alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
+  base_model: unicycle
+sensor:
+  rate: 22.02
+  latency: 0.028
+  dropouts: []
+humans:
+- name: worker0
+  waypoints:
+  - time: 0.0
+    p: [3.3638, -1.1325, -62.793, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 0.884
+    p: [3.3638, -1.1325, -62.793, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 1.395
+    p: [3.3638, -1.1325, -215.984, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 2.86
+    p: [1.0789, 0.5266, -215.984, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 3.223
+    p: [1.0789, 0.5266, -106.101, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 3.585
+    p: [1.0789, 0.5266, -106.101, 2.157, 102.192, 57.486, 85.051, 104.78, 54.203,
+      66.741, -24.833, 179.283]
+  - time: 4.4
+    p: [1.0789, 0.5266, -106.101, 2.157, 102.192, 57.486, 85.051, 104.78, 54.203,
+      66.741, -24.833, 179.283]
+  - time: 4.79
+    p: [1.0789, 0.5266, -106.101, 31.381, 85.443, 41.222, 65.249, 74.625, 66.729,
+      19.084, 49.316, 73.901]
+  - time: 4.978
+    p: [1.0789, 0.5266, -106.101, 31.381, 85.443, 41.222, 65.249, 74.625, 66.729,
+      19.084, 49.316, 73.901]
+  - time: 5.251
+    p: [1.0789, 0.5266, -106.101, 7.549, 141.08, 58.065, 114.332, 124.64, 137.128,
+      9.79, 31.794, 144.718]
+  - time: 6.003
+    p: [1.0789, 0.5266, -106.101, 7.549, 141.08, 58.065, 114.332, 124.64, 137.128,
+      9.79, 31.794, 144.718]
+  - time: 6.539
+    p: [1.0789, 0.5266, -106.101, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 6.868
+    p: [1.0789, 0.5266, 23.528, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 7.085
+    p: [1.527, 0.7217, 23.528, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 7.223
+    p: [1.527, 0.7217, 78.423, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 7.842
+    p: [1.527, 0.7217, 78.423, 58.864, 126.871, 93.058, 95.828, 175.442, 128.71, 40.548,
+      97.208, 94.716]
+  - time: 7.909
+    p: [1.527, 0.7217, 78.423, 58.864, 126.871, 93.058, 95.828, 175.442, 128.71, 40.548,
+      97.208, 94.716]
+  - time: 8.468
+    p: [1.527, 0.7217, 78.423, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  beyond_limits: true
+static_obstacles:
+- name: fence_back
+  center: [-1.2, 0.0, 0.9]
+  size: [0.05, 3.05, 1.8]
+- name: fence_left
+  center: [-0.45, 1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+- name: fence_right
+  center: [-0.45, -1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+irc5:
+  enabled: false
+  host: 127.0.0.1
+  port: 1025
+  period: 0.02
+duration: 8.0
+output_dir: ''
+replay_rate: 5.0
