@@ -128,7 +128,7 @@ GRID = np.radians(np.arange(0, 360, 15.0)), np.radians([-50.0, -15.0, 15.0, 50.0
 
 
 def ring_run(points, radius, azimuths, elevations, turn=0.0, walk=0.0, sector=np.pi,
-             coupled=False, fit_above=np.inf, turn_cell=0.785):
+             coupled=False, fit_above=np.inf, turn_cell=0.785, walk_caps=None):
     """:func:`ring_output` for one set (no torso joint, no reach ball): vertices and faces."""
     triangles, mesh_faces, neighbours = ring_mesh_topology(azimuths.size, elevations.size)
     across, edges = ring_mesh_adjacency(azimuths.size, elevations.size)
@@ -139,9 +139,11 @@ def ring_run(points, radius, azimuths, elevations, turn=0.0, walk=0.0, sector=np
     faces = np.empty((1, 2 * size, 3), dtype=np.int64)
     counts, drawn = np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
     zero = np.zeros(1)
+    walk_caps = np.full(azimuths.size, np.inf) if walk_caps is None else walk_caps
     ring_output(points, np.array([points.shape[1]]), np.array([radius]), np.zeros(1, bool), 1,
                 zero, zero, np.zeros((1, 3)), np.zeros((1, 3)), np.full(1, np.inf), azimuths,
-                elevations, directions, turn, walk, sector, coupled, turn_cell, triangles,
+                elevations, directions, turn, walk, sector, coupled, turn_cell, walk_caps,
+                triangles,
                 np.linalg.inv(directions[triangles]), mesh_faces, neighbours, across, edges,
                 fit_above, np.zeros(1, bool), np.empty((1, size, 3), np.int64),
                 np.empty((1, size, 3), np.int64), np.empty((1, size, 3), np.int64),

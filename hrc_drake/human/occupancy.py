@@ -40,6 +40,10 @@ Base models (each a convex set that contains the exact reachable set):
   back or aside; ISO 13855's view), any heading within ``omega_max T``.
 - ``"paper"``: the paper's sector of total angle ``omega_max T``. NOT
   conservative (a turn on the spot, then a walk leaves it); for comparison.
+
+With a measured base velocity (``motion``, :class:`~hrc_drake.human.base_motion.BaseMotion`)
+each slice's walk is also capped per grid direction by what the acceleration limit
+allows from that velocity (:mod:`hrc_drake.human.base_motion`).
 """
 
 import functools
@@ -49,6 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hrc_drake.human.base_motion import UNKNOWN_MOTION, BaseMotion
 from hrc_drake.human.geometry import (
     circumscribed_arc,
     convex_hull,
@@ -188,6 +193,7 @@ def predict_occupancy(
     base_model: str = "unicycle",
     human=None,
     settings: SweepSettings | None = None,
+    motion: BaseMotion | None = None,
 ) -> list[Polytope]:
     """One polytope per limb (``model`` limb order) that contains it over ``[0, horizon]``.
 
@@ -203,7 +209,7 @@ def predict_occupancy(
     value = float(horizon)
     if not np.isfinite(value) or value < 0.0:
         raise ValueError(f"horizon must be a finite number >= 0, got {horizon!r}")
-    return predict_occupancy_slices(model, p, [value], base_model, human, settings)[0]
+    return predict_occupancy_slices(model, p, [value], base_model, human, settings, motion)[0]
 
 
 def predict_occupancy_slices(
@@ -213,6 +219,7 @@ def predict_occupancy_slices(
     base_model: str = "unicycle",
     human=None,
     settings: SweepSettings | None = None,
+    motion: BaseMotion | None = None,
 ) -> list[list[Polytope]]:
     """The occupancy at each of K increasing ``horizons`` (s, >= 0): K lists of limb polytopes.
 
@@ -221,7 +228,8 @@ def predict_occupancy_slices(
     horizons[k]]``, as :func:`predict_occupancy` with that horizon would (each
     slice's fits start from the slice before: the same polytopes up to rounding,
     or a flip left). The slices share one ring grid (the same vertex and face
-    counts for limbs with no output fit), and much of their work. Raises
+    counts for limbs with no output fit), and much of their work. ``motion``:
+    the base's measured velocity (None: unknown, the base model alone). Raises
     ValueError as :func:`predict_occupancy`, and for horizons that do not
     increase.
     """
@@ -229,7 +237,8 @@ def predict_occupancy_slices(
     if horizons.ndim != 1:
         raise ValueError(f"horizons must be a 1-d array, got shape {horizons.shape}")
     return predict_occupancy_slices_batch(model, np.asarray(p, dtype=float)[None],
-                                          horizons[None], base_model, (human,), settings)
+                                          horizons[None], base_model, (human,), settings,
+                                          (motion,))
 
 
 def predict_occupancy_slices_batch(
@@ -239,14 +248,16 @@ def predict_occupancy_slices_batch(
     base_model: str = "unicycle",
     humans=None,
     settings: SweepSettings | None = None,
+    motions=None,
 ) -> list[list[Polytope]]:
     """The slices of several bodies: ``configurations`` (h, 12), ``horizons`` (h, K).
 
     Each body's row of horizons increases (its measurement has its own age, the
     slices' times are common); ``result[k]`` lists the limb polytopes of every
     body at its k-th horizon, body after body (``humans`` labels them, default
-    0..h-1). Raises ValueError for wrong shapes, NaN, negative or non-increasing
-    horizons, or an unknown base model.
+    0..h-1; ``motions`` their :class:`BaseMotion` or None, default all None). Raises
+    ValueError for wrong shapes, NaN, negative or non-increasing horizons, or an
+    unknown base model.
     """
     configurations = np.asarray(configurations, dtype=float)
     if configurations.ndim != 2:
@@ -258,17 +269,23 @@ def predict_occupancy_slices_batch(
         raise ValueError(f"humans must name all {count} configurations, got {len(humans)}")
     if base_model not in BASE_MODELS:
         raise ValueError(f"base_model must be one of {BASE_MODELS}, got {base_model!r}")
+    motions = (None,) * count if motions is None else tuple(motions)
+    if len(motions) != count:
+        raise ValueError(f"motions must give all {count} configurations, got {len(motions)}")
     settings = settings if settings is not None else SweepSettings()
     settings.validate()
     slices = [[] for _ in range(horizons.shape[1])]
-    for p, row, human in zip(configurations, horizons, humans, strict=True):
+    for p, row, human, motion in zip(configurations, horizons, humans, motions, strict=True):
+        motion = (UNKNOWN_MOTION if motion is None
+                  else motion.kernel_array(model.limits.v_max))
         for k, polytopes in enumerate(_predict_body(model, check_configuration(p), row,
-                                                    base_model, human, settings)):
+                                                    base_model, human, settings, motion)):
             slices[k].extend(polytopes)
     return slices
 
 
-def _predict_body(model, p, horizons, base_model, human, settings) -> list[list[Polytope]]:
+def _predict_body(model, p, horizons, base_model, human, settings,
+                  motion) -> list[list[Polytope]]:
     """:func:`predict_occupancy_slices` for one body, checked input."""
     kernel = _kernel_inputs(model, settings)
     moving = horizons > 0.0
@@ -291,7 +308,8 @@ def _predict_body(model, p, horizons, base_model, human, settings) -> list[list[
             settings.fit_pruning, kernel.azimuths, kernel.elevations, kernel.directions,
             BASE_MODELS.index(base_model), settings.turn_cell, kernel.triangles,
             kernel.inverses, kernel.mesh_faces, kernel.neighbours, kernel.across,
-            kernel.edges, settings.fit_above, vertices, faces, vertex_counts, face_counts)
+            kernel.edges, settings.fit_above, motion, vertices, faces, vertex_counts,
+            face_counts)
         names, mesh_faces = kernel.names, kernel.mesh_faces
         for row, k in enumerate(np.flatnonzero(moving)):
             counts, drawn = vertex_counts[row].tolist(), face_counts[row].tolist()

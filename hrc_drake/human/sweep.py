@@ -460,7 +460,7 @@ def own_supports(points, counts, radii, directions, swept, axis, lower, upper, o
 
 @njit(cache=True)
 def turn_and_walk(own, centres, verticals, azimuths, elevations, turn, walk_radius, sector,
-                  coupled, turn_cell, support) -> None:
+                  coupled, turn_cell, walk_caps, support) -> None:
     """Supports (L, k) of the sets ``own`` describes, turned about z and walked.
 
     ``own`` are the supports on the ring grid about the heights ``centres`` (from
@@ -475,6 +475,12 @@ def turn_and_walk(own, centres, verticals, azimuths, elevations, turn, walk_radi
     the whole radius the other way. Otherwise the turn is a sliding window maximum
     along each ring and the walk adds the support of the sector of half-angle
     ``sector`` (pi: a disk), whatever the heading.
+
+    ``walk_caps`` (one per azimuth; inf: none) bound the walk along each grid
+    azimuth from another model (:func:`motion_walk_caps`): the walk added is the
+    smaller of the two. Each is an upper bound on the displacement's support, so
+    the smaller is too, and the enclosing vertices need only upper bounds at the
+    grid normals (the min is not itself a support function, nor needs to be).
     """
     size, rings, limbs = azimuths.shape[0], elevations.shape[0], own.shape[0]
     for limb in range(limbs):
@@ -496,14 +502,14 @@ def turn_and_walk(own, centres, verticals, azimuths, elevations, turn, walk_radi
                 bound[limb, r, q] = larger + slacks[q] * (max(larger, 0.0) + vertical)
     if coupled and turn > 0.0:
         _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_radius,
-                       turn_cell, support)
+                       turn_cell, walk_caps, support)
         return
     first, last = _turn_windows(azimuths, min(max(turn, 0.0), np.pi))
     widest = gaps.max()
     slack = 1.0 / np.cos(0.5 * widest) - 1.0
     walk = np.empty(size)
     for q in range(size):
-        walk[q] = _sector_support(azimuths[q], walk_radius, sector)
+        walk[q] = min(_sector_support(azimuths[q], walk_radius, sector), walk_caps[q])
     ring = np.empty(3 * size)
     queue = np.empty(3 * size, dtype=np.int64)
     for limb in range(limbs):
@@ -537,7 +543,7 @@ def turn_and_walk(own, centres, verticals, azimuths, elevations, turn, walk_radi
 
 @njit(cache=True)
 def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_radius,
-                   turn_cell, support) -> None:
+                   turn_cell, walk_caps, support) -> None:
     """:func:`turn_and_walk` for the unicycle: each part of the turn with the walk it allows.
 
     The final heading's range ``[-turn, turn]`` is cut into N equal parts of at most
@@ -545,7 +551,9 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
     body's supports come from the grid gaps its azimuths ``phi - psi`` cross (a
     sliding window maximum along each ring, as phi runs round) and the walk from
     :func:`walk_support` over the part, so a body turned far round is not also walked
-    the whole radius the other way.
+    the whole radius the other way. Each part's walk is capped by ``walk_caps`` (the
+    walk reachable with such a final heading AND within the other bound lies in both
+    sets, so its support is at most the smaller of theirs).
     """
     size, rings, limbs = azimuths.shape[0], elevations.shape[0], own.shape[0]
     two_pi = 2.0 * np.pi
@@ -557,7 +565,8 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
     for q in range(size):
         for i in range(parts):
             low = -turn + i * width
-            walks[q, i] = walk_support(low, low + width, azimuths[q], turn, walk_radius)
+            walks[q, i] = min(walk_support(low, low + width, azimuths[q], turn, walk_radius),
+                              walk_caps[q])
     best = np.full((limbs, rings, size), -np.inf)
     if width >= two_pi:  # every part covers the whole ring
         for limb in range(limbs):
@@ -614,6 +623,46 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
         for r in range(rings):
             for q in range(size):
                 support[limb, 2 + r * size + q] = best[limb, r, q] + centres[limb] * sines[r]
+
+
+@njit(cache=True)
+def displacement_bound(initial, acceleration, speed, horizon) -> float:
+    """``integral over [0, horizon] of min(initial + acceleration s, speed) ds`` (m).
+
+    The largest displacement along a unit direction u of a point whose velocity
+    v has ``u.v(0) <= initial``, changes at most at ``acceleration`` (> 0) and
+    never exceeds ``speed`` in norm: ``u.v(s) <= min(u.v(0) + acceleration s,
+    speed)``. ``initial`` is first clamped into [-speed, speed] (u.v lies there).
+    """
+    c = min(max(initial, -speed), speed)
+    reach_time = (speed - c) / acceleration  # when u.v could reach the speed limit
+    if horizon <= reach_time:
+        return c * horizon + 0.5 * acceleration * horizon * horizon
+    return c * reach_time + 0.5 * acceleration * reach_time * reach_time + speed * (
+        horizon - reach_time)
+
+
+@njit(cache=True)
+def motion_walk_caps(azimuths, heading, motion, horizon, out) -> None:
+    """Per grid azimuth (heading frame), the motion-aware bound on the walk over [0, horizon].
+
+    ``motion`` (5,): the base velocity measured in the world (vx, vy), its error
+    bound e_v (inf: unknown, no cap), the acceleration limit and the speed limit.
+    Along u the displacement at time t is at most :func:`displacement_bound` of
+    ``u.v0 + e_v``; that is convex in t and 0 at t = 0, so over [0, horizon] its
+    largest value is at an end: ``max(0, bound(horizon))`` (the start itself is
+    in every slice). Filled into ``out`` (one per azimuth).
+    """
+    if not motion[2] < np.inf:
+        out[:] = np.inf
+        return
+    c, s = np.cos(heading), np.sin(heading)
+    vx = c * motion[0] + s * motion[1]  # the velocity in the heading frame
+    vy = -s * motion[0] + c * motion[1]
+    for q in range(azimuths.shape[0]):
+        along = np.cos(azimuths[q]) * vx + np.sin(azimuths[q]) * vy + motion[2]
+        bound = displacement_bound(along, motion[3], motion[4], horizon)
+        out[q] = max(bound, 0.0) * (1.0 + 1e-12) + 1e-12
 
 
 #: Smallest triple product of a triangle's three normals that a flip may create: below it
@@ -861,7 +910,8 @@ def fitted_faces(tris, adj, alive, index, normals):
 @njit(cache=True)
 def ring_output(points, counts, radii, swept, axis, lower, upper, offsets, balls, reaches,
                 azimuths, elevations, directions, turn, walk_radius, sector, coupled, turn_cell,
-                triangles, inverses, mesh_faces, neighbours, across, edges, fit_above, fitted,
+                walk_caps, triangles, inverses, mesh_faces, neighbours, across, edges, fit_above,
+                fitted,
                 tris, adj, edg, alive, vertices, faces, vertex_counts, face_counts) -> None:
     """The polytopes of L sets, turned, walked and bounded on a ring grid (heading frame).
 
@@ -884,7 +934,7 @@ def ring_output(points, counts, radii, swept, axis, lower, upper, offsets, balls
     own_supports(points, counts, radii, directions, swept, axis, lower, upper, offsets, balls,
                  reaches, own, centres, verticals)
     turn_and_walk(own, centres, verticals, azimuths, elevations, turn, walk_radius, sector,
-                  coupled, turn_cell, support)
+                  coupled, turn_cell, walk_caps, support)
     count = triangles.shape[0]
     work = np.empty((count, 3))
     rows = np.empty(count, dtype=np.int64)
@@ -1007,7 +1057,7 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
                    mesh_directions, mesh_triangles, mesh_inverses, mesh_across, mesh_edges,
                    fit_pruning, azimuths, elevations, directions, base_model, turn_cell,
                    triangles, inverses, mesh_faces, neighbours, ring_across, ring_edges,
-                   fit_above, vertices, faces, vertex_counts, face_counts) -> None:
+                   fit_above, motion, vertices, faces, vertex_counts, face_counts) -> None:
     """Every limb's polytope at every horizon (K,) > 0 for one body at ``p``, world frame.
 
     Per horizon: the reachable intervals (:func:`reachable_intervals_batch`); each
@@ -1018,8 +1068,9 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
     all horizons (``azimuths``, ``elevations``, their ``directions``, ``triangles``
     and the triangles' ``inverses``; :func:`ring_output`, each slice's fits
     starting from the slice before; ``base_model`` 0 unicycle, 1
-    omnidirectional, 2 the paper's sector). Outputs (K, L, ...) as
-    :func:`ring_output`'s.
+    omnidirectional, 2 the paper's sector). ``motion`` (5,) caps the walk by the
+    measured base velocity (:func:`motion_walk_caps`; its error inf: no cap).
+    Outputs (K, L, ...) as :func:`ring_output`'s.
     """
     limbs, levels = boxes.shape[0], active.shape[0]
     count = horizons.shape[0]
@@ -1046,6 +1097,7 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
     adj = np.empty((limbs, size, 3), dtype=np.int64)
     edg = np.empty((limbs, size, 3), dtype=np.int64)
     alive = np.empty((limbs, size), dtype=np.bool_)
+    caps = np.empty(azimuths.shape[0])
     for k in range(count):
         box = intervals[k]
         for limb in range(limbs):
@@ -1075,9 +1127,10 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
             sector = min(turn, np.pi)
         else:
             sector = min(0.5 * turn, np.pi)
+        motion_walk_caps(azimuths, p[2], motion, horizons[k], caps)
         ring_output(points, counts, radii, swept, axes[last], lower, upper, offsets[last],
                     balls, reaches, azimuths, elevations, directions, turn, walk, sector,
-                    base_model == 0, turn_cell, triangles, inverses, mesh_faces, neighbours,
+                    base_model == 0, turn_cell, caps, triangles, inverses, mesh_faces, neighbours,
                     ring_across, ring_edges, fit_above, fitted, tris, adj, edg, alive,
                     vertices[k], faces[k], vertex_counts[k], face_counts[k])
     c, s = np.cos(p[2]), np.sin(p[2])  # the heading frame into the world
