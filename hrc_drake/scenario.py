@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 
+from hrc_drake.human.base_motion import MotionAwareConfig
 from hrc_drake.human.limits import THETA, HumanLimits
 from hrc_drake.human.model import BodyDimensions, HumanModel
 from hrc_drake.human.polytope import Polytope
@@ -65,15 +66,19 @@ class HumanModelConfig:
     ``base_model``: ``unicycle`` (the paper's model with the sound sector of the
     reading notes), ``omnidirectional`` (a disk: people also step sideways and
     back) or ``paper`` (the paper's sector, kept for comparison).
+    ``motion_aware``: cap the base's walk by its measured velocity and an
+    acceleration limit (:class:`~hrc_drake.human.base_motion.MotionAwareConfig`).
     """
 
     dimensions: BodyDimensions = field(default_factory=BodyDimensions)
     limits: HumanLimits = field(default_factory=HumanLimits)
     base_model: str = "unicycle"
+    motion_aware: MotionAwareConfig = field(default_factory=MotionAwareConfig)
 
     def validate(self, prefix: str = "scenario.human") -> None:
         self.dimensions.validate(f"{prefix}.dimensions")
         self.limits.validate(f"{prefix}.limits")
+        self.motion_aware.validate(f"{prefix}.motion_aware")
         if self.base_model not in BASE_MODELS:
             raise ValueError(
                 f"{prefix}.base_model must be one of {BASE_MODELS}, got {self.base_model!r}"

@@ -24,6 +24,11 @@ class HumanPoses:
     model, the 95th percentile fallback) and ``margins[i]`` (m) how far every
     limb is grown (the fit's keypoint error and the calibration's
     uncertainty). Both default so that existing callers keep the old meaning.
+
+    ``base_velocities[i]`` (2,) the measured horizontal base velocity (world, m/s)
+    at ``times[i]`` and ``base_velocity_errors[i]`` (m/s) a bound on its error
+    (:func:`hrc_drake.human.base_motion.estimate_base_velocity`); an error of inf
+    (the default) means unknown: the prediction is the base model's alone.
     """
 
     configurations: np.ndarray = field(
@@ -34,6 +39,8 @@ class HumanPoses:
     valid: bool = True
     bodies: tuple = ()
     margins: np.ndarray | None = None
+    base_velocities: np.ndarray | None = None
+    base_velocity_errors: np.ndarray | None = None
 
     def __post_init__(self):
         configurations = np.asarray(self.configurations, dtype=float)
@@ -57,6 +64,17 @@ class HumanPoses:
         margins = np.zeros(count) if self.margins is None else np.asarray(self.margins, float)
         if margins.shape != (count,) or not np.all(np.isfinite(margins)) or np.any(margins < 0):
             raise ValueError(f"HumanPoses.margins must be ({count},) finite values >= 0")
+        velocities = (np.zeros((count, 2)) if self.base_velocities is None
+                      else np.asarray(self.base_velocities, float))
+        if velocities.shape != (count, 2) or not np.all(np.isfinite(velocities)):
+            raise ValueError(f"HumanPoses.base_velocities must be ({count}, 2) finite values")
+        errors = (np.full(count, np.inf) if self.base_velocity_errors is None
+                  else np.asarray(self.base_velocity_errors, float))
+        if errors.shape != (count,) or np.any(np.isnan(errors)) or np.any(errors < 0):
+            raise ValueError(
+                f"HumanPoses.base_velocity_errors must be ({count},) values >= 0 (inf: unknown)")
+        object.__setattr__(self, "base_velocities", velocities)
+        object.__setattr__(self, "base_velocity_errors", errors)
         object.__setattr__(self, "bodies", bodies)
         object.__setattr__(self, "margins", margins)
         object.__setattr__(self, "configurations", configurations)

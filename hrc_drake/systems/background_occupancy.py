@@ -57,7 +57,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
 
     def __init__(self, model, stopping_time: float, period: float, base_model: str = "unicycle",
                  settings=None, future_tolerance: float = 1e-3, slices: int = 1,
-                 max_lag: float | None = None, keep_late: bool = False):
+                 max_lag: float | None = None, keep_late: bool = False, motion=None):
         super().__init__()
         max_lag = 2.0 * period if max_lag is None else float(max_lag)
         if not (np.isfinite(max_lag) and max_lag >= period > 0.0):
@@ -66,7 +66,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
         self.keep_late = bool(keep_late)
         self.late_updates = 0  # updates that found the newest prediction older than max_lag
         self._predictor = OccupancyPredictor(model, stopping_time, period + max_lag, base_model,
-                                             settings, future_tolerance, slices)
+                                             settings, future_tolerance, slices, motion)
         self._requests = LatestSlot()
         self._results = LatestSlot()  # (occupancy, request time)
         self._wake = threading.Event()

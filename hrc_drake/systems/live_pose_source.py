@@ -13,6 +13,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hrc_drake.human.base_motion import PELVIS_ACCELERATION_MAX, estimate_base_velocity
 from hrc_drake.human.calibration import BodyCalibration, CalibratedBody
 from hrc_drake.human.fit import FitError, fit_keypoints
 from hrc_drake.human.model import HumanModel
@@ -52,6 +53,11 @@ class LivePoseConfig:
       uncertainty, and re-estimated every ``calibration_frames`` frames after
       (from the last ``calibration_history``); until then it is fitted with
       the model's own body (the 95th percentile fallback). Both are logged.
+    - ``pelvis_error`` (m): a bound on the tracker's error of the pelvis keypoint's
+      horizontal position, for the base velocity
+      (:mod:`hrc_drake.human.base_motion`); inf (the default): not stated, so no
+      velocity is estimated. It must come from the tracker's measured accuracy: a
+      velocity from differences amplifies it by 2 / window.
     - ``require_arms``: a frame must show each arm's elbow and its wrist, hand
       or hand tip to be used. An arm the fit cannot see would otherwise keep
       its old (or a hanging) pose under a fresh time stamp, and its occupancy
@@ -68,6 +74,7 @@ class LivePoseConfig:
     calibration_frames: int = 30
     calibration_uncertainty: float = 0.05
     calibration_history: int = 300
+    pelvis_error: float = math.inf
 
     def validate(self, prefix: str = "live_poses") -> None:
         for name in ("timeout", "forget_after", "max_residual", "outlier_error"):
@@ -76,6 +83,9 @@ class LivePoseConfig:
                 raise ValueError(f"{prefix}.{name} must be a finite number > 0, got {value!r}")
         if not (math.isfinite(self.latency) and self.latency >= 0.0):
             raise ValueError(f"{prefix}.latency must be >= 0, got {self.latency!r}")
+        if not (isinstance(self.pelvis_error, int | float) and self.pelvis_error >= 0.0):
+            raise ValueError(f"{prefix}.pelvis_error must be a number >= 0 (inf: not "
+                             f"stated), got {self.pelvis_error!r}")
         if not 0.0 <= self.min_confidence <= 1.0:
             raise ValueError(
                 f"{prefix}.min_confidence must be in [0, 1], got {self.min_confidence!r}"
@@ -114,6 +124,22 @@ class _Body:
     calibration: BodyCalibration | None = None
     body: CalibratedBody | None = None  # None: the fallback body
     model: HumanModel | None = None  # the model fitted (the calibrated body's)
+    # (time, x, y, error) of the tracked pelvis within VELOCITY_HISTORY, oldest first
+    track: tuple = ()
+
+
+VELOCITY_HISTORY = 0.3
+"""s of tracked pelvis positions kept per body for its velocity: the best window for a 5 cm
+pelvis error at 12 m/s^2 is 0.13 s (:func:`~hrc_drake.human.base_motion.best_window`)."""
+
+
+def _base_velocity(track: tuple, acceleration_limit: float):
+    """(velocity (2,), error bound) of a body's track, (zeros, inf) if unknown."""
+    if len(track) < 2:
+        return np.zeros(2), math.inf
+    samples = np.array(track)
+    return estimate_base_velocity(samples[:, 0], samples[:, 1:3], samples[:, 3],
+                                  acceleration_limit)
 
 
 @dataclass(frozen=True)
@@ -164,6 +190,14 @@ class LiveHumanPoseSource(LeafSystem):
     and fitted with its calibrated model; ``human_poses`` carries its body
     dimensions and its margin (the fit's largest keypoint error plus the
     calibration's uncertainty), by which the predictor grows its limbs.
+    Each body's horizontal base velocity is estimated from its tracked pelvis keypoint
+    (the base lies on the pelvis's vertical axis) over the last ``VELOCITY_HISTORY``:
+    the best backward difference
+    (:func:`~hrc_drake.human.base_motion.estimate_base_velocity`), with the tracker's
+    ``LivePoseConfig.pelvis_error`` as the position error and ``acceleration_limit``
+    (m/s^2) bounding how far the velocity moves within a window. With no stated
+    ``pelvis_error`` (inf, the default), no pelvis in the frame, or a frame not used,
+    there is no new sample; fewer than two give no velocity (error inf: unknown).
 
     ``background=True`` (the runner's choice) moves the polling and the fits off the
     control step: a worker thread waits for frames on the receiver, fits them (between
@@ -196,10 +230,16 @@ class LiveHumanPoseSource(LeafSystem):
         config: LivePoseConfig | None = None,
         clock: Callable[[], float] = time.monotonic,
         background: bool = False,
+        acceleration_limit: float = PELVIS_ACCELERATION_MAX,
     ):
         super().__init__()
         if not (math.isfinite(period) and period > 0.0):
             raise ValueError(f"period must be > 0, got {period!r}")
+        if not (math.isfinite(acceleration_limit)
+                and acceleration_limit >= PELVIS_ACCELERATION_MAX):
+            raise ValueError(f"acceleration_limit must be >= {PELVIS_ACCELERATION_MAX} m/s^2 "
+                             f"(beyond-the-paper.md item 6), got {acceleration_limit!r}")
+        self._acceleration_limit = float(acceleration_limit)
         self._config = config if config is not None else LivePoseConfig()
         self._config.validate()
         self.receiver = receiver
@@ -301,8 +341,16 @@ class LiveHumanPoseSource(LeafSystem):
             configuration = fit.configuration
             configuration.setflags(write=False)
             uncertainty = 0.0 if calibrated is None else calibrated.uncertainty
-            bodies[body] = _Body(configuration, received - config.latency, fit.residual,
-                                 fit.max_error + uncertainty, calibration, calibrated, model)
+            measured = received - config.latency
+            track = () if previous is None else previous.track
+            if "pelvis" in keypoints and math.isfinite(config.pelvis_error):
+                pelvis = keypoints["pelvis"]
+                sample = (measured, float(pelvis[0]), float(pelvis[1]), config.pelvis_error)
+                track = tuple(old for old in track
+                              if measured - VELOCITY_HISTORY <= old[0] < measured) + (sample,)
+            bodies[body] = _Body(configuration, measured, fit.residual,
+                                 fit.max_error + uncertainty, calibration, calibrated, model,
+                                 track)
             unplaced.pop(body, None)
         bodies = {
             body: state
@@ -351,6 +399,9 @@ class LiveHumanPoseSource(LeafSystem):
         ids = tuple(sorted(tracks.bodies))
         if not ids:
             return HumanPoses()
+        velocities = [_base_velocity(tracks.bodies[i].track, self._acceleration_limit)
+                      if tracks.bodies[i].track and tracks.bodies[i].track[-1][0]
+                      == tracks.bodies[i].time else (np.zeros(2), math.inf) for i in ids]
         return HumanPoses(
             configurations=np.array([tracks.bodies[i].configuration for i in ids]),
             times=np.array([tracks.bodies[i].time for i in ids]),
@@ -361,6 +412,8 @@ class LiveHumanPoseSource(LeafSystem):
                 for i in ids
             ),
             margins=np.array([tracks.bodies[i].margin for i in ids]),
+            base_velocities=np.array([velocity for velocity, _ in velocities]),
+            base_velocity_errors=np.array([error for _, error in velocities]),
         )
 
     def _update(self, context, state):

@@ -4,6 +4,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hrc_drake.human.base_motion import BaseMotion, MotionAwareConfig
 from hrc_drake.human.bodies import ModelCache
 from hrc_drake.human.model import HumanModel
 from hrc_drake.human.occupancy import (
@@ -32,6 +33,10 @@ class OccupancyPredictor(LeafSystem):
     (``Occupancy.slices``): slice k, k = 1..K, holds everything each human can reach by
     the absolute time ``t + (stopping_time + period) * k / K``, predicted from its
     measurement over ``that time - times[i]``; the last slice is the whole horizon.
+    With ``motion.enabled``, a human whose pose carries a measured base velocity
+    (``HumanPoses.base_velocity_errors`` finite) has each slice's walk capped by
+    what ``motion``'s acceleration and speed limits allow from it
+    (:mod:`hrc_drake.human.base_motion`); the others keep the base model alone.
     Fail safe: invalid poses, a measurement more than
     ``future_tolerance`` ahead of the clock, or any error give
     ``Occupancy.invalid()``, which stops the robot.
@@ -55,8 +60,11 @@ class OccupancyPredictor(LeafSystem):
         settings: SweepSettings | None = None,
         future_tolerance: float = 1e-3,
         slices: int = 1,
+        motion: MotionAwareConfig | None = None,
     ):
         super().__init__()
+        self._motion = motion if motion is not None else MotionAwareConfig()
+        self._motion.validate()
         if not (np.isfinite(stopping_time) and stopping_time > 0.0):
             raise ValueError(f"stopping_time must be > 0, got {stopping_time!r}")
         if not (np.isfinite(period) and period > 0.0):
@@ -107,13 +115,19 @@ class OccupancyPredictor(LeafSystem):
             ages = np.maximum(now - times, 0.0)
             ahead = (self._stopping_time + self._period) * self._fractions  # (K,)
             layers = [[] for _ in ahead]
-            for p, age, human, body, margin in zip(
-                poses.configurations, ages, poses.ids, poses.bodies, poses.margins, strict=True
+            for p, age, human, body, margin, velocity, error in zip(
+                poses.configurations, ages, poses.ids, poses.bodies, poses.margins,
+                poses.base_velocities, poses.base_velocity_errors, strict=True
             ):
                 model = self._models.model(body, margin)
+                motion = None
+                if self._motion.enabled and np.isfinite(error):
+                    motion = BaseMotion(tuple(velocity), float(error),
+                                        self._motion.acceleration_limit,
+                                        self._motion.speed_limit)
                 for layer, polytopes in zip(layers, predict_occupancy_slices(
-                        model, p, age + ahead, self._base_model, human, self._settings),
-                        strict=True):
+                        model, p, age + ahead, self._base_model, human, self._settings,
+                        motion), strict=True):
                     layer.extend(polytopes)
             slices = tuple(OccupancySlice(now + offset, tuple(layer))
                            for offset, layer in zip(ahead, layers, strict=True))
