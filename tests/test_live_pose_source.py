@@ -280,6 +280,8 @@ def test_receiver_failure_is_invalid():
         (LivePoseConfig(latency=-1.0), "latency"),
         (LivePoseConfig(min_confidence=2.0), "min_confidence"),
         (LivePoseConfig(timeout=5.0, forget_after=1.0), "forget_after"),
+        (LivePoseConfig(pelvis_error=-0.01), "pelvis_error"),
+        (LivePoseConfig(pelvis_error=float("nan")), "pelvis_error"),
     ],
 )
 def test_config_validate_names_the_field(config, field):
@@ -328,3 +330,27 @@ def test_a_frame_that_hides_an_arm_is_not_used():
     permissive.send_body(body=2, joints=visible)
     permissive.advance(PERIOD)
     assert permissive.poses().valid and permissive.rejected() == 0
+
+
+def test_the_base_velocity_is_estimated_only_with_a_stated_pelvis_error():
+    """A body walking at 1 m/s along x: with pelvis_error the poses carry its velocity
+    within the bound (two samples a period apart); without, the velocity is unknown."""
+    for error in (float("inf"), 0.002):
+        rig = Rig(LivePoseConfig(pelvis_error=error))
+        p = _worker()
+        for k in range(4):
+            moved = p.copy()
+            moved[0] += 1.0 * k * PERIOD
+            rig.send_body(p=moved)
+            rig.advance((k + 1) * PERIOD)
+        poses = rig.poses()
+        if error == float("inf"):
+            assert np.isinf(poses.base_velocity_errors[0])
+            continue
+        bound = poses.base_velocity_errors[0]
+        assert bound == pytest.approx(
+            min(2 * error / (j * PERIOD) + 6.0 * j * PERIOD for j in (1, 2, 3)), rel=1e-9)
+        # 0.1 mm on the wire: the keypoints' rounding adds at most 2e-4 / PERIOD
+        assert np.linalg.norm(poses.base_velocities[0] - [1.0, 0.0]) <= bound
+    with pytest.raises(ValueError, match="acceleration_limit"):
+        LiveHumanPoseSource(FakeReceiver(lambda: 0.0), MODEL, PERIOD, acceleration_limit=6.0)

@@ -6,8 +6,10 @@ from scipy.spatial import ConvexHull
 
 import hrc_drake.human.fit as fit_module
 from hrc_drake.human import BodyCalibration, HumanModel, fit_keypoints, predict_occupancy
+from hrc_drake.human.base_motion import BaseMotion
 from hrc_drake.human.bodies import ModelCache
 from hrc_drake.human.fit import IGNORED_KEYPOINTS
+from hrc_drake.human.occupancy import predict_occupancy_slices
 from hrc_drake.systems.live_pose_source import LiveHumanPoseSource, LivePoseConfig, _Tracks
 from hrc_drake.tracking.frames import SkeletonFrame
 from hrc_drake.tracking.real_recordings import REAL_RECORDINGS, real_recording
@@ -144,3 +146,45 @@ def test_a_jumping_joint_is_covered_and_a_missing_one_is_not_needed():
               for polytope in predict_occupancy(model, poses[20].configurations[0], 0.0)]
     assert any(np.all(eq[:, :3] @ jumped + eq[:, 3] <= 1e-9) for eq in planes)
     assert _worst_slack(recording, poses, ModelCache(HumanModel())) > 0.0
+
+
+MOCAP_PELVIS_ERROR = 0.002
+"""m: the clips' pelvis (the BVH root's channels) is rounded to 0.01 CMU unit, 0.56 mm per
+axis, 0.8 mm horizontally (models/recordings/real/README.md); as much again is allowed for
+the capture itself (CMU states no accuracy), as in benchmarks/bench_motion.py."""
+SLICE_HORIZONS = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
+
+
+@pytest.mark.parametrize("name", CLIPS)
+def test_the_motion_aware_prediction_contains_the_clips_at_every_slice(name):
+    """The base velocity from the same stream (the live source's estimate) caps the walk;
+    every recorded upper-body keypoint of the next 0.1-0.6 s stays in the slice of that
+    horizon, and the estimate's error against the clip's own pelvis velocity stays within
+    its bound."""
+    recording = real_recording(name)
+    _, poses = _run_live(recording, LivePoseConfig(calibration_frames=10,
+                                                   pelvis_error=MOCAP_PELVIS_ERROR))
+    dt = recording.frame_time
+    steps = np.rint(SLICE_HORIZONS / dt).astype(int)
+    pelvis = np.array([frame["pelvis"][:2] for frame in recording.frames])
+    cache, worst, measured = ModelCache(HumanModel()), np.inf, 0
+    for k in range(1, len(recording.frames) - steps[-1]):
+        pose = poses[k]
+        error = pose.base_velocity_errors[0]
+        assert np.isfinite(error) and error < 0.4  # 2 frames: 0.32 m/s at 12 m/s^2
+        reference = (pelvis[k + 1] - pelvis[k - 1]) / (2.0 * dt)
+        assert np.linalg.norm(reference - pose.base_velocities[0]) <= error
+        measured += 1
+        model = cache.model(pose.bodies[0], pose.margins[0])
+        slices = predict_occupancy_slices(
+            model, pose.configurations[0], SLICE_HORIZONS,
+            motion=BaseMotion(tuple(pose.base_velocities[0]), float(error)))
+        for polytopes, last in zip(slices, steps, strict=True):
+            points = np.array([point for frame in recording.frames[k : k + last + 1]
+                               for n, point in frame.items() if n not in IGNORED_KEYPOINTS])
+            planes = [ConvexHull(polytope.vertices).equations for polytope in polytopes]
+            inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1)
+                             for eq in planes], axis=0)
+            worst = min(worst, float(inside.min()))
+    assert measured > 10
+    assert worst > 0.0

@@ -153,3 +153,18 @@ def test_box_obstacle_polytope():
 def test_default_scenario_object_validates_without_humans():
     scenario = Scenario(path=load_path_config())
     scenario.validate()
+
+
+def test_motion_aware_prediction_is_off_by_default_and_its_limits_are_checked(tmp_path):
+    scenario = load_scenario()
+    assert scenario.human.motion_aware.enabled is False
+    assert scenario.human.motion_aware.acceleration_limit == 12.0
+    text = model_file("scenarios/case_study.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("\nhuman:\n", "\nhuman:\n  motion_aware: {enabled: true, "
+                                "acceleration_limit: 6.0}\n", 1))
+    with pytest.raises(ValueError, match=r"scenario\.human\.motion_aware\.acceleration_limit"):
+        load_scenario(bad)
+    good = tmp_path / "good.yaml"
+    good.write_text(text.replace("\nhuman:\n", "\nhuman:\n  motion_aware: {enabled: true}\n", 1))
+    assert load_scenario(good).human.motion_aware.enabled is True
