@@ -16,9 +16,17 @@
 4. Gain on a body standing (facing +x), walking towards +x and walking away (facing and
    walking -x) at 1.2 m/s, for the clips' median e_v and for e_v = 0: how far the
    occupancy reaches along +x (towards a robot there).
+
+5. Per joint angle: the fitted angles' apparent rates and accelerations (1-frame
+   differences) on each clip, against the model's rate limits: how noisy a per-joint
+   velocity from the fit would be.
+
+``--timing N``: instead, one update of 8 slices in (0, 0.6] s for one human, off and on
+interleaved over N random configurations (p50 / p99 wall time).
 """
 
 import argparse
+import time
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -116,26 +124,67 @@ def synthetic_gain(errors):
     away = facing.copy()
     away[2] = np.pi  # facing -x
 
-    def forward(p, motion):
+    def forward(p, motion, base_model):
         return np.array([max(polytope.vertices[:, 0].max() for polytope in polytopes)
                          for polytopes in predict_occupancy_slices(model, p, HORIZONS,
-                                                                   motion=motion)])
+                                                                   base_model, motion=motion)])
 
-    for label, p, vx in (("standing, facing +x", facing, 0.0),
-                         ("walking towards +x", facing, 1.2),
-                         ("walking away (-x)", away, -1.2)):
-        today = forward(p, None)
+    for label, p, vx, base_model in (
+            ("standing, facing +x", facing, 0.0, "unicycle"),
+            ("walking towards +x", facing, 1.2, "unicycle"),
+            ("walking away (-x)", away, -1.2, "unicycle"),
+            ("away, omnidirectional", away, -1.2, "omnidirectional")):
+        today = forward(p, None, base_model)
         print(f"  {label:21s} base model alone: {np.round(today, 3)}")
         for error in errors:
-            on = forward(p, BaseMotion((vx, 0.0), error))
+            on = forward(p, BaseMotion((vx, 0.0), error), base_model)
             print(f"  {label:21s} e_v {error:.2f} m/s   : {np.round(on, 3)} "
                   f"(gain {np.round(today - on, 3)})")
+
+
+def joint_rates(recording, poses):
+    """Per angle (rho, then a1..a4 right and left): apparent rate and acceleration."""
+    angles = np.unwrap(np.array([pose.configurations[0][3:] for pose in poses[10:]]), axis=0)
+    dt = recording.frame_time
+    rates = np.abs(np.diff(angles, axis=0)) / dt
+    accelerations = np.abs(np.diff(angles, 2, axis=0)) / dt**2
+    limits = HumanModel().limits.rates()[3:]
+    print("  fitted angles (after calibration), rad/s and rad/s^2, per angle "
+          "[rho, a1..a4 right, a1..a4 left]:")
+    print(f"    rate p50 {np.round(np.median(rates, axis=0), 2)}")
+    print(f"    rate max {np.round(rates.max(axis=0), 2)} (limits {np.round(limits, 1)})")
+    print(f"    accel p50 {np.round(np.median(accelerations, axis=0), 0)}")
+    print(f"    accel max {np.round(accelerations.max(axis=0), 0)}")
+
+
+def timing(repeats):
+    """p50 / p99 (ms) of one 8-slice update, motion-aware off and on, interleaved."""
+    from bench_occupancy import random_configurations
+
+    model = HumanModel()
+    rng = np.random.default_rng(0)
+    horizons = 0.6 * np.arange(1, 9) / 8
+    pool = random_configurations(repeats, rng)
+    velocities = rng.uniform(-1.5, 1.5, (repeats, 2))
+    times = {"off": [], "on": []}
+    for p, velocity in zip(pool, velocities, strict=True):
+        for mode, motion in (("off", None), ("on", BaseMotion(tuple(velocity), 0.32))):
+            start = time.perf_counter()
+            predict_occupancy_slices(model, p, horizons, motion=motion)
+            times[mode].append(time.perf_counter() - start)
+    for mode, samples in times.items():
+        p50, p99 = np.percentile(np.array(samples[1:]) * 1e3, [50, 99])
+        print(f"8 slices, one human, motion-aware {mode:3s}: p50 {p50:.3f} ms  p99 {p99:.3f} ms")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clips", nargs="*", default=sorted(REAL_RECORDINGS))
+    parser.add_argument("--timing", type=int, default=0, metavar="N")
     args = parser.parse_args()
+    if args.timing:
+        timing(args.timing)
+        return
     cache = ModelCache(HumanModel())
     medians = []
     print(f"horizons (s): {HORIZONS}")
@@ -151,6 +200,7 @@ def main():
               f"{rows[:, 0].max():.3f} m/s; real error p50 {np.median(rows[:, 1]):.3f} max "
               f"{rows[:, 1].max():.3f} m/s; largest error / e_v "
               f"{np.max(rows[:, 1] / rows[:, 0]):.2f}")
+        joint_rates(recording, poses)
         stats = containment_and_gain(recording, poses, cache)
         for mode in ("off", "on"):
             s = stats[mode]
