@@ -20,7 +20,7 @@ from hrc_drake.human.base_motion import (
 )
 from hrc_drake.human.limits import project_arm_deg
 from hrc_drake.human.motion import MotionSegment, admissible_motion
-from hrc_drake.human.occupancy import predict_occupancy_slices
+from hrc_drake.human.occupancy import SweepSettings, predict_occupancy_slices
 from hrc_drake.human.poses import HumanPoses
 from hrc_drake.human.sweep import displacement_bound, motion_walk_caps
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
@@ -179,12 +179,15 @@ def motions(draw):
 
 
 @settings(deadline=None, max_examples=30, suppress_health_check=[HealthCheck.too_slow])
-@given(case=motions())
-def test_motions_within_the_acceleration_limit_stay_in_every_slice(case):
+@given(case=motions(), fitted=st.booleans())
+def test_motions_within_the_acceleration_limit_stay_in_every_slice(case, fitted):
+    """``fitted``: the output polytopes fitted by flips (``fit_above`` 0), which must
+    cope with capped supports that are no support function."""
     p0, base_model, velocity, segments, error, measured, horizons = case
     motion = admissible_motion(MODEL, p0, segments, base_model, dt=0.01,
                                acceleration_limit=A, initial_velocity=velocity)
-    slices = predict_occupancy_slices(MODEL, p0, horizons, base_model,
+    sweep = SweepSettings(fit_above=0.0 if fitted else math.inf)
+    slices = predict_occupancy_slices(MODEL, p0, horizons, base_model, settings=sweep,
                                       motion=BaseMotion(tuple(measured), error))
     equations = [{poly.limb: ConvexHull(poly.vertices).equations for poly in polytopes}
                  for polytopes in slices]
@@ -260,3 +263,25 @@ def test_the_predictor_uses_a_measured_velocity_only_when_enabled():
     assert volume(on, measured) < 0.97 * volume(off, measured)  # 6 % at 0.03 s
     assert volume(on, unknown) == pytest.approx(volume(off, unknown), rel=1e-12)
     assert volume(off, measured) == pytest.approx(volume(off, unknown), rel=1e-12)
+
+
+@pytest.mark.parametrize("base_model", ["unicycle", "omnidirectional"])
+def test_an_acceleration_limited_motion_respects_its_limit(base_model):
+    p0 = np.zeros(12)
+    p0[[7, 11]] = np.pi
+    segments = [MotionSegment(0.3, [1.0] + [0.0] * 9, 1.0, 2.0),
+                MotionSegment(0.3, [-1.0] + [0.0] * 9, 0.0, -2.0)]
+    dt = 0.01
+    motion = admissible_motion(MODEL, p0, segments, base_model, dt=dt, acceleration_limit=A,
+                               initial_velocity=(0.5, 0.0))
+    velocities = np.diff(motion.configurations[:, :2], axis=0) / dt
+    np.testing.assert_allclose(velocities[0], [0.5, 0.0])
+    changes = np.linalg.norm(np.diff(velocities, axis=0), axis=1)
+    assert changes.max() <= A * dt + 1e-9 and changes.max() > 0.5 * A * dt
+    assert np.linalg.norm(velocities, axis=1).max() <= MODEL.limits.v_max + 1e-9
+    if base_model == "unicycle":
+        headings = motion.configurations[:-1, 2]
+        across = velocities[:, 1] * np.cos(headings) - velocities[:, 0] * np.sin(headings)
+        assert np.abs(across).max() <= 1e-9  # along the heading
+    with pytest.raises(ValueError, match="initial_velocity"):
+        admissible_motion(MODEL, p0, segments, base_model, initial_velocity=(0.5, 0.0))
