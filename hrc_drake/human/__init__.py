@@ -1,6 +1,7 @@
 """The kinematic human model, its fit to skeleton keypoints, and the
 prediction of the space it can occupy within a horizon."""
 
+from hrc_drake.human.base_motion import BaseMotion, MotionAwareConfig, estimate_base_velocity
 from hrc_drake.human.calibration import BodyCalibration, CalibratedBody
 from hrc_drake.human.fit import FitError, FitResult, fit_configuration, fit_keypoints
 from hrc_drake.human.limits import HumanLimits, is_admissible, project_to_limits
@@ -20,12 +21,14 @@ from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanPoses
 __all__ = [
     "BASE_MODELS",
     "CONFIGURATION_SIZE",
+    "BaseMotion",
     "BodyCalibration",
     "CalibratedBody",
     "FitError",
     "FitResult",
     "KEYPOINTS",
     "LIMBS",
+    "MotionAwareConfig",
     "BodyDimensions",
     "HumanLimits",
     "HumanModel",
@@ -34,6 +37,7 @@ __all__ = [
     "Polytope",
     "SweepSettings",
     "body_polytopes",
+    "estimate_base_velocity",
     "fit_configuration",
     "fit_keypoints",
     "is_admissible",

@@ -22,9 +22,11 @@ configured limit below the measured maxima is an error: a lower limit is a safet
 defect, not a tuning choice. At 12 m/s^2 and 2.07 m/s a person standing still
 (e_v = 0) can be 1.06 m away after 0.6 s (>= 0.78 m measured), 0.43 m after 0.3 s.
 
-Velocity error (:func:`estimate_base_velocity`): with positions known to within
-e_p(t) (the fit's error of the pelvis keypoint, which sits on the base's vertical
-axis), a backward difference over a window D estimates v(t0) to within
+Velocity error (:func:`estimate_base_velocity`): with the base's horizontal position
+known to within e_p(t) (the live source takes the tracked pelvis keypoint, which lies
+on the base's vertical axis, and the tracker's stated error bound,
+``LivePoseConfig.pelvis_error``), a backward difference over a window D estimates
+v(t0) to within
 
     |v(t0) - vhat| <= (e_p(t0) + e_p(t0 - D)) / D + a_max D / 2
 
