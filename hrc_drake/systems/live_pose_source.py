@@ -57,7 +57,9 @@ class LivePoseConfig:
       horizontal position, for the base velocity
       (:mod:`hrc_drake.human.base_motion`); inf (the default): not stated, so no
       velocity is estimated. It must come from the tracker's measured accuracy: a
-      velocity from differences amplifies it by 2 / window.
+      velocity from differences amplifies it by 2 / window. It must also cover the
+      measurement times' error (receive time less ``latency``): a time off by tau
+      puts the pelvis up to ``2.07 m/s * tau`` from where it was at the stated time.
     - ``require_arms``: a frame must show each arm's elbow and its wrist, hand
       or hand tip to be used. An arm the fit cannot see would otherwise keep
       its old (or a hanging) pose under a fresh time stamp, and its occupancy
