@@ -207,7 +207,8 @@ def run_deployment(config: DeploymentConfig, scenario: Scenario, stop: StopReque
     """
     path = make_path(scenario.path, "scenario.path")
     pose_source = make_live_pose_source(
-        config.skeleton, scenario.human_model(), scenario.sensor.period, background=True
+        config.skeleton, scenario.human_model(), scenario.sensor.period, background=True,
+        acceleration_limit=scenario.human.motion_aware.acceleration_limit,
     )
     irc5 = handles = None
     switch_interval = sys.getswitchinterval()

@@ -148,6 +148,7 @@ def build_diagram(
             scenario.human.base_model,
             slices=scenario.safety.slices if scenario.safety.rows == "plane" else 1,
             **plan_slices(scenario),
+            motion=scenario.human.motion_aware,
             **background,
         ),
     )
