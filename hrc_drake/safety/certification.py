@@ -23,6 +23,11 @@ gives a bound ``delta <= b`` and the largest certified command is the smallest b
 (the LP (25) over these rows; `ClpScalingLp` or the closed form). When no command is
 certified, not even 0, the result is 0 anyway: that is the stop certified at the step
 before (its slices still hold), so a certified fall-back always exists.
+
+Optionally (``slow_down_time``) each slow-down is also planned as our own, slower
+descent to rest, certified the same way against slices predicted further ahead; the
+command then follows that descent, never above the controller-stop certificate
+(`MotionCertifier.command`).
 """
 
 from __future__ import annotations
