@@ -11,7 +11,8 @@ cell's static obstacles):
 - ``rows: paper``: the LP (25) over the rows (11)-(14) at the nominal path velocity.
 
 Then the optional rise-rate limit, the hysteresis and (with ``safety.slow_down_time``)
-the planned slow-down apply, and the outcome is kept in discrete state. The polytopes are stacked once per occupancy update, not once per step.
+the planned slow-down apply, and the outcome is kept in discrete state. The polytopes are
+stacked once per occupancy update, not once per step.
 """
 
 from __future__ import annotations
