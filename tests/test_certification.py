@@ -66,6 +66,15 @@ def random_polytope(rng, centre, size):
     return centre + rng.uniform(-size, size, (12, 3))
 
 
+def polytope_near_tool(ends, direction, distance, rng):
+    """(centre, vertices) of a random 0.1 m polytope ``distance`` from the tool's segment
+    end along ``direction`` (x where it is ~0)."""
+    norm = np.linalg.norm(direction)
+    direction = direction / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
+    centre = ends[M - 1] + direction * distance
+    return centre, random_polytope(rng, centre, 0.1)
+
+
 @st.composite
 def certificate_cases(draw):
     tau = draw(st.floats(0.0, 8.0, exclude_max=True))
@@ -95,10 +104,7 @@ def test_certified_motion_stays_clear_of_each_slice_while_it_moves(case, foreign
      distance, growth) = case
     rng = np.random.default_rng(seed)
     ends = ends_at(tau)
-    norm = np.linalg.norm(direction)
-    direction = direction / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
-    centre = ends[M - 1] + direction * distance  # near the tool
-    base = random_polytope(rng, centre, 0.1)
+    centre, base = polytope_near_tool(ends, direction, distance, rng)
     times = offset + spacing * np.arange(1, slices + 1)
     layers = [(t, [base + (base - centre) * growth * k]) for k, t in enumerate(times)]
     fence = np.array([[-1.2, -1.5, 0.0], [-1.2, 1.5, 0.0], [-1.2, 0.0, 1.8], [-1.25, 0, 0.9]])
@@ -141,10 +147,7 @@ def test_the_steps_after_a_certified_one_certify_its_continuation(case, steps):
      distance, growth) = case
     rng = np.random.default_rng(seed)
     ends = ends_at(tau)
-    norm = np.linalg.norm(direction)
-    direction = direction / norm if norm > 1e-6 else np.array([1.0, 0.0, 0.0])
-    centre = ends[M - 1] + direction * distance
-    base = random_polytope(rng, centre, 0.1)
+    centre, base = polytope_near_tool(ends, direction, distance, rng)
     times = 0.45 + offset + spacing * np.arange(1, slices + 1)
     obstacles = SlicedObstacles([(t, [base + (base - centre) * growth * k])
                                  for k, t in enumerate(times)])

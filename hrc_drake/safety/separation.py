@@ -48,6 +48,20 @@ def box_gap(ends, i, m, low, high, j) -> float:
 
 
 @njit(cache=True)
+def support_along(block, normal, plane) -> None:
+    """``plane`` (4,) = (``normal``, the polytope's support along it, ``max n . y``): a
+    separating plane of any direction is a valid one (the polytope lies below it), so a
+    direction that separated once can be tried again, on the same polytope or another."""
+    n0, n1, n2 = normal[0], normal[1], normal[2]
+    top = -np.inf
+    for k in range(block.shape[0]):
+        value = n0 * block[k, 0] + n1 * block[k, 1] + n2 * block[k, 2]
+        if value > top:
+            top = value
+    plane[0], plane[1], plane[2], plane[3] = n0, n1, n2, top
+
+
+@njit(cache=True)
 def separating_plane(ends, i, m, block, plane):
     """Segment i's distance to the polytope ``block``; writes GJK's separating plane into
     ``plane`` (4,): the unit normal n pointing from the polytope to the segment and the
@@ -57,13 +71,7 @@ def separating_plane(ends, i, m, block, plane):
     plane[:] = 0.0
     if d <= 0.0 or norm <= 0.0:
         return d
-    n0, n1, n2 = -x[0] / norm, -x[1] / norm, -x[2] / norm
-    top = -np.inf
-    for k in range(block.shape[0]):
-        value = n0 * block[k, 0] + n1 * block[k, 1] + n2 * block[k, 2]
-        if value > top:
-            top = value
-    plane[0], plane[1], plane[2], plane[3] = n0, n1, n2, top
+    support_along(block, -x / norm, plane)
     return d
 
 
@@ -87,20 +95,6 @@ def first_breaking_sample(ends, i, m, clearance, samples, first, pad, d, plane, 
                 found = s
                 break
     return found
-
-
-@njit(cache=True)
-def support_along(block, normal, plane) -> None:
-    """``plane`` (4,) = (``normal``, the polytope's support along it, ``max n . y``): a
-    separating plane of any direction is a valid one (the polytope lies below it), so a
-    direction that separated once can be tried again, on the same polytope or another."""
-    n0, n1, n2 = normal[0], normal[1], normal[2]
-    top = -np.inf
-    for k in range(block.shape[0]):
-        value = n0 * block[k, 0] + n1 * block[k, 1] + n2 * block[k, 2]
-        if value > top:
-            top = value
-    plane[0], plane[1], plane[2], plane[3] = n0, n1, n2, top
 
 
 @njit(cache=True)
