@@ -24,7 +24,6 @@ from pydrake.systems.analysis import Simulator
 from hrc_drake.human.limbs import limb_vertices_many
 from hrc_drake.plots import paper_threshold, plot_scaling_distance, plot_tcp_speed
 from hrc_drake.replay import write_replay_html
-from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.safety.clearance import capsule_clearances
 from hrc_drake.scenario import Scenario, load_scenario
@@ -129,8 +128,9 @@ def run_scenario(
         handles.visualizer.StopRecording()
         handles.visualizer.PublishRecording()
     log = handles.logger.log()
+    # The Diagram's own plant; margin 0: the capsules themselves against the true bodies.
     kinematics = SegmentKinematics(
-        make_irb140_plant(), load_segments(scenario.robot.segments_path()), 0.0
+        handles.plant, load_segments(scenario.robot.segments_path()), 0.0
     )
     summary = summarize(log, scenario.control_period)
     moving = robot_moving(log)

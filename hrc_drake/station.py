@@ -29,7 +29,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
-from hrc_drake.robot.irb140 import add_irb140, make_irb140_plant
+from hrc_drake.robot.irb140 import add_irb140
 from hrc_drake.robot.path import make_path
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.scenario import Scenario
@@ -140,9 +140,18 @@ def build_diagram(
     )
     builder.Connect(pose_source.GetOutputPort("human_poses"), predictor.GetInputPort("human_poses"))
 
-    kinematics = SegmentKinematics(make_irb140_plant(), segments, scenario.safety.margin)
+    # The one IRB 140 of the Diagram: posed from q for the SceneGraph, and read by every
+    # system that needs the robot's kinematics (the speed law, the logger).
+    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+    plant = MultibodyPlant(0.0)
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    add_irb140(plant)
+    plant.Finalize()
+    kinematics = SegmentKinematics(plant, segments, scenario.safety.margin)
     # The speed law of scenario.safety.law; every law has SpeedScaling's outputs.
-    scaling = builder.AddNamedSystem("speed_scaling", make_speed_law(scenario, kinematics, model))
+    scaling = builder.AddNamedSystem(
+        "speed_scaling", make_speed_law(scenario, kinematics, model, path)
+    )
     response = builder.AddNamedSystem(
         "controller_response", ControllerResponse(scenario.braking, period)
     )
@@ -171,12 +180,7 @@ def build_diagram(
         if hardware.irc5_output is not None:
             builder.Connect(irc5_output.GetOutputPort("tau_sync"), source.GetInputPort("tau_sync"))
 
-    # The robot for visualisation: a plant with no dynamics, posed from q.
-    plant = MultibodyPlant(0.0)
-    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_irb140(plant)
-    plant.Finalize()
+    # The robot for visualisation: the plant (no dynamics) posed from q.
     to_pose = builder.AddNamedSystem("robot_pose", MultibodyPositionToGeometryPose(plant))
     builder.Connect(source.GetOutputPort("q"), to_pose.get_input_port())
     builder.Connect(
@@ -186,7 +190,7 @@ def build_diagram(
     logger = builder.AddNamedSystem(
         "run_logger",
         RunLogger(
-            SegmentKinematics(make_irb140_plant(), segments, scenario.safety.margin),
+            kinematics,
             period,
             human_names,
             tuple(obstacle.name for obstacle in scenario.static_obstacles),

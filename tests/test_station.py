@@ -41,6 +41,28 @@ def test_simulation_diagram_has_every_system(scenario):
     assert connections[("speed_scaling", "tau")] == ("trajectory_source", "tau")
 
 
+@pytest.mark.parametrize("law", ["occupancy", "ssm", "zone"])
+def test_one_robot_plant_per_diagram(scenario, law, monkeypatch):
+    """The SceneGraph's plant is the only IRB 140 built: the speed law, the logger and the
+    zone's base axis read it."""
+    import copy
+
+    import hrc_drake.robot.irb140
+    import hrc_drake.station
+
+    loaded = []
+    for module in (hrc_drake.robot.irb140, hrc_drake.station):
+        original = module.add_irb140
+        monkeypatch.setattr(module, "add_irb140",
+                            lambda plant, *a, f=original: loaded.append(plant) or f(plant, *a))
+    chosen = copy.deepcopy(scenario)
+    chosen.safety.law = law
+    _, handles = build_diagram(chosen)
+    assert loaded == [handles.plant]
+    assert handles.kinematics.plant is handles.plant
+    assert handles.logger.kinematics is handles.kinematics
+
+
 class EmptyCell(LeafSystem):
     """A stand-in live pose source: nobody in view, always valid."""
 

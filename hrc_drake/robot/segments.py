@@ -137,6 +137,11 @@ class SegmentKinematics:
         self._chain = self._compiled_chain(segments)
         self.compiled = self._chain is not None
 
+    @property
+    def plant(self) -> MultibodyPlant:
+        """The plant the segments are fixed in (shared, not copied)."""
+        return self._plant
+
     def _frame(self, name: str):
         if self._instance is None:
             return self._plant.GetFrameByName(name)

@@ -78,7 +78,7 @@ class RunLogger(LeafSystem):
         snapshot_period: float = 0.2,
     ):
         super().__init__()
-        self._kinematics = kinematics
+        self.kinematics = kinematics
         self.human_names = tuple(human_names)
         self._obstacle_names = tuple(obstacle_names)
         self._snapshot_period = snapshot_period
@@ -141,7 +141,7 @@ class RunLogger(LeafSystem):
         q = np.array(self._port("q", context))
         v = self._port("v", context)
         tau = self._port("tau", context)[0]
-        tcp_speed = float(np.linalg.norm(self._kinematics.tcp_jacobian(q) @ v))
+        tcp_speed = float(np.linalg.norm(self.kinematics.tcp_jacobian(q) @ v))
         occupancy = self._port("occupancy", context)
         segment, polytope, binding_slice = (
             int(round(x)) for x in self._port("binding", context))
@@ -160,7 +160,7 @@ class RunLogger(LeafSystem):
         humans = (np.array(self._port("true_configurations", context)) if self.human_names
                   else np.zeros(0))
         segment_name = (
-            self._kinematics.names[segment] if 0 <= segment < len(self._kinematics.names) else ""
+            self.kinematics.names[segment] if 0 <= segment < len(self.kinematics.names) else ""
         )
         limb_name = self._polytope_name(occupancy, polytope)
         if getattr(self, "_writer", None) is not None:

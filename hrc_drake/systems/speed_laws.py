@@ -14,6 +14,7 @@ Diagram's source of that name.
 """
 
 import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, LeafSystem, OutputPort
 
 from hrc_drake.human.model import HumanModel
@@ -29,23 +30,27 @@ from hrc_drake.systems.zone_speed_scaling import ZoneSpeedScaling
 __all__ = ["LAWS", "connect_speed_law", "make_speed_law", "robot_base_axis"]
 
 
-def robot_base_axis() -> np.ndarray:
-    """(x, y) of the IRB 140 base's vertical axis in world (m), from the robot model."""
-    plant = make_irb140_plant()
+def robot_base_axis(plant: MultibodyPlant | None = None) -> np.ndarray:
+    """(x, y) of the IRB 140 base's vertical axis in world (m), from ``plant`` (a finalized
+    plant holding the IRB 140; default: a new one)."""
+    plant = plant if plant is not None else make_irb140_plant()
     context = plant.CreateDefaultContext()
     return plant.GetFrameByName("base_link").CalcPoseInWorld(context).translation()[:2].copy()
 
 
-def make_speed_law(scenario, kinematics: SegmentKinematics, model: HumanModel) -> LeafSystem:
+def make_speed_law(scenario, kinematics: SegmentKinematics, model: HumanModel,
+                   path=None) -> LeafSystem:
     """The LeafSystem of ``scenario.safety.law`` (a validated ``Scenario``).
 
-    ``kinematics``: the robot's segments with the scaling's margin (``SegmentKinematics``);
-    ``model``: the human model whose keypoints stand for a tracked person.
+    ``kinematics``: the robot's segments with the scaling's margin (``SegmentKinematics``;
+    its ``plant`` also places the zone law's base axis); ``model``: the human model whose
+    keypoints stand for a tracked person; ``path``: the path the trajectory source plays
+    (default: made from ``scenario.path``).
     """
     safety, period = scenario.safety, scenario.control_period
     law = safety.law
     if law == "occupancy":
-        path = make_path(scenario.path, "scenario.path")
+        path = path if path is not None else make_path(scenario.path, "scenario.path")
         return SpeedScaling(kinematics, safety, period, scenario.obstacle_polytopes(), path,
                             scenario.braking)
     if law == "ssm":
@@ -55,7 +60,7 @@ def make_speed_law(scenario, kinematics: SegmentKinematics, model: HumanModel) -
         return ZoneSpeedScaling(
             model,
             safety.zone.zone_radius(safety.stopping_time),
-            robot_base_axis(),
+            robot_base_axis(kinematics.plant),
             period,
             safety.zone.human_speed,
             covered_age=max(safety.stopping_time - braking - period, 0.0),
