@@ -57,30 +57,30 @@ def _recording_run_realtime(real):
     return run_realtime
 
 
-def run(periods: int, settle: float = 2.0) -> dict:
-    config, scenario = load_deployment()
+def run(periods: int) -> dict:
+    scenario = load_deployment()
+    hardware = scenario.hardware
     lines = read_recording(model_file(RECORDING))
-    config.duration = settle + periods * config.control_period
+    scenario.duration = periods * scenario.control_period
     controller = SimulatedIrc5Config(port=0, braking=scenario.braking,
-                                     duration=config.duration + 30.0)
+                                     duration=scenario.duration + 600.0)
     done = threading.Event()
     with tempfile.TemporaryDirectory() as folder, SimulatedIrc5(
         make_path(scenario.path), controller, log_path=Path(folder) / "irc5.csv"
     ) as irc5:
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
             probe.bind(("127.0.0.1", 0))
-            config.skeleton.receiver.port = probe.getsockname()[1]
-        config.irc5.port = irc5.port
-        tracker = threading.Timer(settle, stream, args=(config.skeleton.receiver.port, lines,
-                                                        done))
-        tracker.daemon = True
-        tracker.start()
+            hardware.skeleton.receiver.port = probe.getsockname()[1]
+        hardware.irc5.port = irc5.port
+        # The tracker starts with the real-time loop (after the build and the warm-up).
+        tracker = threading.Thread(target=stream, daemon=True,
+                                   args=(hardware.skeleton.receiver.port, lines, done))
         options = {}
         if "log_path" in inspect.signature(run_deployment).parameters:
             options["log_path"] = Path(folder) / "log.csv"  # streamed, as `hrc-drake run` does
         try:
-            result = run_deployment(config, scenario, StopRequest(), announce=lambda *a, **k: 0,
-                                    **options)
+            result = run_deployment(scenario, StopRequest(), announce=lambda *a, **k: 0,
+                                    on_start=tracker.start, **options)
         finally:
             done.set()
             tracker.join(timeout=1.0)

@@ -24,6 +24,9 @@ from hrc_drake.tracking.udp import read_recording, stream_recording
 RECORDING = "recordings/worker_swap.jsonl"
 EMPTY_CELL = 2.0
 """Seconds of heartbeats (an empty cell) before the recording starts."""
+BUILD_ALLOWANCE = 600.0
+"""s the simulated controller waits, on top of the run, for the runner to build its Diagram
+(numba compiles every kernel on a fresh checkout)."""
 
 
 def stream_worker(port: int, recording, empty_cell: float = EMPTY_CELL) -> int:
@@ -36,34 +39,35 @@ def stream_worker(port: int, recording, empty_cell: float = EMPTY_CELL) -> int:
     return beats + stream_recording(read_recording(recording), port)
 
 
-def run_loopback(output: Path, recording=None, settle: float = 3.0) -> dict:
+def run_loopback(output: Path, recording=None) -> dict:
     """Run the loopback cell until the recording has played and the stream gone stale.
 
     Returns the runner's result (``summary``, ``log``) with ``irc5_log``, the
-    controller's CSV. ``settle``: seconds the runner gets to build its Diagram
-    before the tracker starts.
+    controller's CSV. The tracker starts with the runner's first real-time step, after
+    its Diagram is built and warmed up (minutes on a fresh checkout, where numba compiles
+    every kernel: a tracker started on a fixed delay had played to the end by then).
     """
     recording = Path(recording) if recording is not None else model_file(RECORDING)
-    config, scenario = load_deployment()
+    scenario = load_deployment()
+    hardware = scenario.hardware
     output.mkdir(parents=True, exist_ok=True)
     lines = read_recording(recording)
     played = EMPTY_CELL + len(lines) / 30.0
-    controller_config = SimulatedIrc5Config(
-        port=0, braking=scenario.braking, duration=settle + played + 30.0
+    controller_config = SimulatedIrc5Config(  # stopped on leaving the `with` block
+        port=0, braking=scenario.braking, duration=BUILD_ALLOWANCE + played + 30.0
     )
     irc5_log = output / "irc5.csv"
     with SimulatedIrc5(make_path(scenario.path), controller_config, log_path=irc5_log) as irc5:
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
             probe.bind(("127.0.0.1", 0))
-            config.skeleton.receiver.port = probe.getsockname()[1]
-        config.irc5.port = irc5.port
-        config.duration = settle + played + 2.0
-        tracker = threading.Timer(
-            settle, stream_worker, args=(config.skeleton.receiver.port, recording)
+            hardware.skeleton.receiver.port = probe.getsockname()[1]
+        hardware.irc5.port = irc5.port
+        scenario.duration = played + 2.0
+        tracker = threading.Thread(
+            target=stream_worker, args=(hardware.skeleton.receiver.port, recording), daemon=True
         )
-        tracker.daemon = True
-        tracker.start()
-        result = run_deployment(config, scenario, StopRequest(), log_path=output / "log.csv")
+        result = run_deployment(scenario, StopRequest(), log_path=output / "log.csv",
+                                on_start=tracker.start)
         tracker.join(timeout=5.0)
     write_deployment_outputs(scenario, result, output)
     return dict(result, irc5_log=irc5_log)

@@ -29,14 +29,15 @@ import threading
 import time
 import traceback
 from array import array
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import PortDataType
 
-from hrc_drake.irc5.client import Irc5ClientConfig
+from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanPoses
 from hrc_drake.paths import model_file
 from hrc_drake.plots import paper_threshold, plot_scaling_distance, plot_tcp_speed
 from hrc_drake.realtime import (
@@ -45,68 +46,34 @@ from hrc_drake.realtime import (
     collect_garbage,
     gc_outside_steps,
 )
-from hrc_drake.robot.path import make_path
 from hrc_drake.scenario import Scenario, load_scenario
 from hrc_drake.simulation import summarize
-from hrc_drake.station import Hardware, build_diagram
-from hrc_drake.systems.irc5_output import Irc5Output
-from hrc_drake.systems.live_pose_source import LiveInputConfig, make_live_pose_source
+from hrc_drake.station import StationHandles, build_diagram, make_hardware
 from hrc_drake.systems.run_logger import write_log_csv
 
 DEFAULT_DEPLOYMENT = "scenarios/deploy_loopback.yaml"
 
 
-@dataclass
-class DeploymentConfig:
-    """A cell: which scenario describes it, where the skeletons and the controller are.
-
-    ``scenario`` (a path relative to this file, or absolute) gives the robot,
-    path, safety, braking and human model settings; its scripted humans are
-    not used. ``control_period`` replaces the scenario's: the PC needs to
-    recompute the override only as often as it sends it (``irc5_period``);
-    the controller applies it every 50 ms. ``duration`` 0 runs until SIGINT.
-    ``output_dir`` empty writes to ``outputs/deploy_<scenario name>``.
-    """
-
-    scenario: str = "case_study.yaml"
-    skeleton: LiveInputConfig = field(default_factory=LiveInputConfig)
-    irc5: Irc5ClientConfig = field(default_factory=Irc5ClientConfig)
-    irc5_period: float = 0.02
-    control_period: float = 0.02
-    duration: float = 0.0
-    output_dir: str = ""
-
-    def validate(self, prefix: str = "deployment") -> None:
-        self.skeleton.validate(f"{prefix}.skeleton")
-        self.irc5.validate(f"{prefix}.irc5")
-        for name in ("irc5_period", "control_period"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0.0):
-                raise ValueError(f"{prefix}.{name} must be > 0 (s), got {value!r}")
-        if not (np.isfinite(self.duration) and self.duration >= 0.0):
-            raise ValueError(f"{prefix}.duration must be >= 0 (s), got {self.duration!r}")
-
-
-def load_deployment(filename=None) -> tuple[DeploymentConfig, Scenario]:
-    """The deployment file (default: the shipped loopback one) and its validated scenario."""
+def load_deployment(filename=None) -> Scenario:
+    """The deployment file (default: the shipped loopback one), validated: a scenario with
+    a ``hardware`` block (``hrc_drake.scenario.HardwareConfig``), usually ``based_on`` the
+    scenario file of the cell. Its ``control_period`` is the PC's (the override needs
+    recomputing only as often as it is sent); ``duration`` 0 runs until SIGINT."""
     filename = Path(filename) if filename is not None else model_file(DEFAULT_DEPLOYMENT)
     if not filename.is_file():
         raise FileNotFoundError(f"no deployment file {filename}")
-    config = yaml_load_typed(schema=DeploymentConfig, filename=str(filename))
-    config.validate()
-    scenario_file = Path(config.scenario)
-    if not scenario_file.is_absolute():
-        scenario_file = filename.parent / scenario_file
-    scenario = load_scenario(scenario_file)
+    scenario = load_scenario(filename)
+    if scenario.hardware is None:
+        raise ValueError(
+            f"{filename}: a deployment file needs a hardware block (skeleton, irc5); "
+            "models/scenarios/deploy_loopback.yaml shows one")
     if scenario.safety.law == "none":
         raise ValueError(
-            f"{scenario_file}: safety.law 'none' runs the robot at full speed whatever the "
+            f"{filename}: safety.law 'none' runs the robot at full speed whatever the "
             "humans do; it is a reference for `hrc-drake compare` only, and `hrc-drake run` "
             "refuses it. Choose occupancy, ssm or zone."
         )
-    scenario.control_period = config.control_period
-    scenario.validate()
-    return config, scenario
+    return scenario
 
 
 @dataclass
@@ -188,6 +155,70 @@ def run_realtime(simulator: Simulator, period: float, duration: float, stop: Sto
     return CycleStats(np.array(compute), np.array(lateness), period)
 
 
+def warm_worker(model) -> np.ndarray:
+    """A worker 1.2 m in front of the robot's base, facing it, arms hanging: close enough
+    that the certificate scans the path against every limb."""
+    p = np.zeros(CONFIGURATION_SIZE)
+    p[:3] = [1.2, 0.0, np.pi]
+    p[[7, 11]] = np.pi  # elbows straight
+    if not model.is_admissible(p):
+        raise ValueError("the warm-up worker is outside the human model's limits")
+    return p
+
+
+def warm_frames(model, worker: np.ndarray) -> list[dict]:
+    """Keypoints of ``worker`` as a tracker reports them: off the model by up to 2 cm (the
+    fit iterates, damped), then the same with the right wrist jumped 0.3 m (an outlier
+    left out of a second fit)."""
+    exact = model.keypoints(worker)
+    offsets = 0.02 * np.sin(np.arange(3 * len(exact))).reshape(-1, 3)
+    noisy = {name: position + offset for (name, position), offset
+             in zip(exact.items(), offsets, strict=True)}
+    jumped = dict(noisy, wrist_right=noisy["wrist_right"] + [0.0, 0.3, 0.0])
+    return [noisy, noisy, jumped]
+
+
+def warm_up(handles: StationHandles) -> float:
+    """Run the compiled kernels of the run once, before its first real-time step; seconds.
+
+    numba compiles a kernel at its first call (about 30 s in all on a fresh checkout) or
+    loads it from its cache (a few seconds): in the real-time loop that would be spent in
+    the first control steps and in the perception threads (poses timing out, the override
+    0). So a representative worker (``warm_worker``) goes through what a frame goes
+    through: the pose source's fit (``warm_frames``: cold, warm-started, with an outlier;
+    if it has ``warm_up``), the
+    occupancy predictor, and one update of the speed law on a scratch context at the
+    path's start with that occupancy; then the logger's TCP Jacobian. Nothing the
+    Diagram's Context holds is changed.
+    """
+    begin = time.perf_counter()
+    scenario, path = handles.scenario, handles.path
+    model = scenario.human_model()
+    worker = warm_worker(model)
+    poses = HumanPoses(worker[None], np.zeros(1))
+    if hasattr(handles.pose_source, "warm_up"):
+        poses = handles.pose_source.warm_up(warm_frames(model, worker))
+        if not (poses.valid and len(poses.ids) == 1):
+            raise RuntimeError("warm-up: the pose source did not fit the warm-up worker")
+    occupancy = handles.predictor.predict(poses, 0.0)
+    if not (occupancy.valid and occupancy.polytopes):
+        raise RuntimeError("warm-up: no occupancy predicted for the warm-up worker")
+    tau = path.start_time()
+    q = path.value(tau)[:, 0]
+    inputs = {"occupancy": occupancy, "human_poses": poses, "q": q,
+              "v_nominal": path.EvalDerivative(tau, 1)[:, 0], "tau": [tau]}
+    law = handles.speed_scaling
+    scratch = law.CreateDefaultContext()
+    for i in range(law.num_input_ports()):
+        port = law.get_input_port(i)
+        value = inputs.get(port.get_name(), np.zeros(port.size()))  # controller_state: at rest
+        port.FixValue(scratch, AbstractValue.Make(value) if port.get_data_type()
+                      == PortDataType.kAbstractValued else value)
+    law.EvalUniquePeriodicDiscreteUpdate(scratch)
+    handles.kinematics.tcp_jacobian(q)
+    return time.perf_counter() - begin
+
+
 def _percentiles(name: str, seconds) -> dict:
     micro = np.asarray(seconds, dtype=float) * 1e6
     if micro.size == 0:
@@ -197,49 +228,47 @@ def _percentiles(name: str, seconds) -> dict:
             f"{name}_max_us": round(float(micro.max()), 1)}
 
 
-def run_deployment(config: DeploymentConfig, scenario: Scenario, stop: StopRequest,
-                   announce=print, log_path: Path | None = None) -> dict:
-    """Run the cell until ``config.duration`` or ``stop``; returns the summary.
+def run_deployment(scenario: Scenario, stop: StopRequest, announce=print,
+                   log_path: Path | None = None, on_start=None) -> dict:
+    """Run the cell of ``scenario`` (a deployment: ``load_deployment``) until its
+    ``duration`` or ``stop``; returns the summary.
 
     ``log_path``: stream the log there as it is sampled (bounded memory; the result's
-    ``log`` is read back from it). The IRC5 link, the perception threads and the
-    skeleton receiver are closed on every exit path, the link sending 0 first.
+    ``log`` is read back from it). ``on_start()``: called once the Diagram is built and
+    warmed up, just before the first real-time step (a loopback's tracker starts then).
+    The hardware (the IRC5 link, the pose source's thread and its receiver) and the
+    predictor's thread are closed on every exit path, the link sending 0 first.
     """
-    path = make_path(scenario.path, "scenario.path")
-    pose_source = make_live_pose_source(
-        config.skeleton, scenario.human_model(), scenario.sensor.period, background=True
-    )
-    irc5 = handles = None
+    handles = None
+    hardware = make_hardware(scenario)
     switch_interval = sys.getswitchinterval()
     try:
-        irc5 = Irc5Output(config.irc5, path, config.irc5_period)
-        diagram, handles = build_diagram(
-            scenario, hardware=Hardware(pose_source=pose_source, irc5_output=irc5,
-                                        background_perception=True)
-        )
+        diagram, handles = build_diagram(scenario, hardware=hardware)
         if log_path is not None:
             Path(log_path).parent.mkdir(parents=True, exist_ok=True)
             handles.logger.stream_to(log_path)
-        host, port = pose_source.receiver.address
+        host, port = hardware.pose_source.receiver.address
+        irc5 = scenario.hardware.irc5
         announce(f"skeleton input: udp://{host}:{port}", flush=True)
-        announce(f"IRC5: tcp://{config.irc5.host}:{config.irc5.port}", flush=True)
+        announce(f"IRC5: tcp://{irc5.host}:{irc5.port}", flush=True)
+        seconds = warm_up(handles)
+        announce(f"warm-up (compiled kernels loaded): {seconds:.2f} s", flush=True)
         simulator = Simulator(diagram)
         simulator.Initialize()
         sys.setswitchinterval(SWITCH_INTERVAL)
-        stats = run_realtime(simulator, scenario.control_period, config.duration, stop)
+        if on_start is not None:
+            on_start()
+        stats = run_realtime(simulator, scenario.control_period, scenario.duration, stop)
         log = handles.logger.log()
     finally:
         sys.setswitchinterval(switch_interval)
-        if irc5 is not None:
-            irc5.close()
-        pose_source.close()
+        hardware.close()
         if handles is not None:
             handles.predictor.close()
             handles.logger.close_stream()
-        pose_source.receiver.close()
     summary = summarize(log, scenario.control_period)
     summary.update(stats.as_dict())
-    summary.update(_percentiles("fit", pose_source.compute_times))
+    summary.update(_percentiles("fit", hardware.pose_source.compute_times))
     summary.update(_percentiles("prediction", handles.predictor.compute_times))
     summary["late_predictions"] = handles.predictor.late_updates
     summary["stopped_by"] = stop.reason or "duration"
@@ -277,25 +306,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     try:
-        config, scenario = load_deployment(args.deployment)
+        scenario = load_deployment(args.deployment)
         if args.duration is not None:
-            config.duration = args.duration
+            scenario.duration = args.duration
         if args.skeleton_port is not None:
-            config.skeleton.receiver.port = args.skeleton_port
+            scenario.hardware.skeleton.receiver.port = args.skeleton_port
         if args.irc5_port is not None:
-            config.irc5.port = args.irc5_port
-        config.validate()
+            scenario.hardware.irc5.port = args.irc5_port
+        scenario.validate()
     except (ValueError, FileNotFoundError, RuntimeError) as error:
         print(f"hrc-drake run: {error}", file=sys.stderr)
         return 2
-    output = Path(args.output or config.output_dir or f"outputs/deploy_{scenario.name}")
+    output = Path(args.output or scenario.output_dir or f"outputs/deploy_{scenario.name}")
     stop = StopRequest()
     previous = {
         sig: signal.signal(sig, lambda number, _: stop.set(signal.Signals(number).name))
         for sig in (signal.SIGINT, signal.SIGTERM)
     }
     try:
-        result = run_deployment(config, scenario, stop, log_path=output / "log.csv")
+        result = run_deployment(scenario, stop, log_path=output / "log.csv")
     except Exception:  # noqa: BLE001 - the link has sent 0; say what happened and fail
         traceback.print_exc()
         print("hrc-drake run: stopped by an exception; the override was set to 0",

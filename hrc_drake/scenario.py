@@ -22,11 +22,13 @@ from hrc_drake.human.limits import THETA, HumanLimits
 from hrc_drake.human.model import BodyDimensions, HumanModel
 from hrc_drake.human.polytope import Polytope
 from hrc_drake.human.poses import CONFIGURATION_SIZE
+from hrc_drake.irc5.client import Irc5ClientConfig
 from hrc_drake.paths import model_file
 from hrc_drake.robot.braking import BrakingConfig
 from hrc_drake.robot.path import PathConfig
 from hrc_drake.safety import SafetyConfig
 from hrc_drake.systems.human_pose_source import PiecewiseLinearMotion
+from hrc_drake.systems.live_pose_source import LiveInputConfig
 from hrc_drake.tracking.clip import ClipConfig, ClipFit, fit_clip
 
 DEFAULT_SCENARIO = "scenarios/case_study.yaml"
@@ -259,6 +261,28 @@ class Irc5Config:
 
 
 @dataclass
+class HardwareConfig:
+    """The live parts of a cell; a scenario with this block is a deployment (``hrc-drake run``).
+
+    ``skeleton``: the UDP receiver of the tracker's frames and how they become poses
+    (``LiveInputConfig``); ``irc5``: the controller's address and the link's supervision
+    (``Irc5ClientConfig``); ``irc5_period`` (s): how often the override is sent (the RAPID
+    TRAP applies it every 50 ms). The scenario's scripted ``humans`` and its simulated
+    ``irc5`` link are not used in a deployment.
+    """
+
+    skeleton: LiveInputConfig = field(default_factory=LiveInputConfig)
+    irc5: Irc5ClientConfig = field(default_factory=Irc5ClientConfig)
+    irc5_period: float = 0.02
+
+    def validate(self, prefix: str = "scenario.hardware") -> None:
+        self.skeleton.validate(f"{prefix}.skeleton")
+        self.irc5.validate(f"{prefix}.irc5")
+        if not _finite(self.irc5_period) or self.irc5_period <= 0.0:
+            raise ValueError(f"{prefix}.irc5_period must be > 0 (s), got {self.irc5_period!r}")
+
+
+@dataclass
 class Scenario:
     """A whole run; the fields are documented in ``models/scenarios/case_study.yaml``.
 
@@ -267,8 +291,15 @@ class Scenario:
     external interfaces (EGM). The predictor runs at the sensor period: the
     prediction cannot change between two measurements, and its horizon covers
     the period it is used for.
+
+    ``based_on``: a scenario file (relative to this one, or absolute) whose values this
+    file starts from; the keys given here replace them (nested blocks key by key, lists
+    whole). ``hardware``: the live skeleton input and the IRC5 link of a real cell (a
+    deployment file is a scenario plus this block, e.g.
+    ``models/scenarios/deploy_loopback.yaml``); with it ``duration`` 0 runs until Ctrl-C.
     """
 
+    based_on: str = ""
     name: str = "case_study"
     robot: RobotConfig = field(default_factory=RobotConfig)
     path: PathConfig = field(default_factory=PathConfig)
@@ -280,6 +311,7 @@ class Scenario:
     humans: list[HumanScript] = field(default_factory=list)
     static_obstacles: list[BoxObstacle] = field(default_factory=list)
     irc5: Irc5Config = field(default_factory=Irc5Config)
+    hardware: HardwareConfig | None = None
     duration: float = 50.0
     output_dir: str = ""
     replay_rate: float = 5.0
@@ -307,7 +339,12 @@ class Scenario:
         for i, obstacle in enumerate(self.static_obstacles):
             obstacle.validate(f"{prefix}.static_obstacles[{i}]")
         self.irc5.validate(f"{prefix}.irc5")
-        if not _finite(self.duration) or self.duration <= 0.0:
+        if self.hardware is not None:
+            self.hardware.validate(f"{prefix}.hardware")
+            if not _finite(self.duration) or self.duration < 0.0:
+                raise ValueError(f"{prefix}.duration must be >= 0 (s; 0 runs until Ctrl-C), "
+                                 f"got {self.duration!r}")
+        elif not _finite(self.duration) or self.duration <= 0.0:
             raise ValueError(f"{prefix}.duration must be > 0 (s), got {self.duration!r}")
         if not _finite(self.replay_rate) or self.replay_rate <= 0.0:
             raise ValueError(f"{prefix}.replay_rate must be > 0 (Hz), got {self.replay_rate!r}")
@@ -324,10 +361,27 @@ class Scenario:
 
 
 def load_scenario(filename: str | Path | None = None) -> Scenario:
-    """Load and validate a scenario file (default: the shipped case study)."""
+    """Load and validate a scenario file (default: the shipped case study), on top of the
+    file it is ``based_on``, if any."""
     filename = Path(filename) if filename is not None else model_file(DEFAULT_SCENARIO)
     if not filename.is_file():
         raise FileNotFoundError(f"no scenario file {filename}")
-    scenario = yaml_load_typed(schema=Scenario, filename=str(filename))
+    scenario = read_scenario(filename)
     scenario.validate()
     return scenario
+
+
+def read_scenario(filename: Path, including: tuple = ()) -> Scenario:
+    """The scenario of ``filename`` over its ``based_on`` chain, not validated."""
+    own = yaml_load_typed(schema=Scenario, filename=str(filename))
+    if not own.based_on:
+        return own
+    base = Path(own.based_on)
+    base = base if base.is_absolute() else filename.parent / base
+    chain = (*including, filename.resolve())
+    if not base.is_file():
+        raise FileNotFoundError(f"{filename}: based_on: no scenario file {base}")
+    if base.resolve() in chain:
+        raise ValueError(f"{filename}: based_on: {base} is already in the chain {chain}")
+    return yaml_load_typed(schema=Scenario, filename=str(filename),
+                           defaults=read_scenario(base, chain))

@@ -61,6 +61,40 @@ class Hardware:
     irc5_output: LeafSystem | None = None
     background_perception: bool = False
 
+    def close(self) -> None:
+        """Send 0 and close the IRC5 link, stop the pose source's thread and close its
+        receiver (each if it has one; idempotent). A runner calls it on every exit path."""
+        if self.irc5_output is not None and hasattr(self.irc5_output, "close"):
+            self.irc5_output.close()
+        if self.pose_source is not None:
+            if hasattr(self.pose_source, "close"):
+                self.pose_source.close()
+            receiver = getattr(self.pose_source, "receiver", None)
+            if receiver is not None and hasattr(receiver, "close"):
+                receiver.close()
+
+
+def make_hardware(scenario: Scenario, path=None) -> Hardware:
+    """The live systems of ``scenario.hardware`` (a validated deployment): a
+    ``LiveHumanPoseSource`` on a UDP receiver, fitting in its own thread, the
+    ``Irc5Output`` to the controller on ``path`` (default: made from ``scenario.path``), and
+    the occupancy predicted in the background. Close it with ``Hardware.close``."""
+    from hrc_drake.systems.irc5_output import Irc5Output
+    from hrc_drake.systems.live_pose_source import make_live_pose_source
+
+    config = scenario.hardware
+    if config is None:
+        raise ValueError(f"scenario {scenario.name!r} has no hardware block")
+    path = path if path is not None else make_path(scenario.path, "scenario.path")
+    pose_source = make_live_pose_source(config.skeleton, scenario.human_model(),
+                                        scenario.sensor.period, background=True)
+    try:
+        irc5_output = Irc5Output(config.irc5, path, config.irc5_period)
+    except Exception:
+        Hardware(pose_source=pose_source).close()
+        raise
+    return Hardware(pose_source, irc5_output, background_perception=True)
+
 
 @dataclass
 class StationHandles:

@@ -6,6 +6,7 @@ The loopback tests run a simulated IRC5 in this process, ``hrc-drake run`` (or i
 
 import argparse
 import csv
+import json
 import os
 import signal
 import socket
@@ -22,6 +23,7 @@ from hrc_drake.irc5.simulated import SimulatedIrc5, SimulatedIrc5Config
 from hrc_drake.loopback import stream_worker
 from hrc_drake.paths import model_file
 from hrc_drake.robot.path import make_path
+from hrc_drake.scenario import load_scenario
 from hrc_drake.systems.run_logger import read_log_csv
 from hrc_drake.tracking.frames import encode_heartbeat
 
@@ -31,22 +33,36 @@ RECORDING = model_file("recordings/worker_swap.jsonl")
 # -- configuration -------------------------------------------------------------------------
 
 
-def test_shipped_deployment_loads_with_its_scenario():
-    config, scenario = runner.load_deployment()
-    assert config.scenario == "case_study.yaml"
-    assert scenario.control_period == config.control_period
-    assert config.skeleton.receiver.host == "127.0.0.1"
+def test_shipped_deployment_is_the_case_study_plus_hardware():
+    scenario = runner.load_deployment()
+    case_study = load_scenario()
+    assert scenario.hardware.skeleton.receiver.host == "127.0.0.1"
+    assert scenario.hardware.irc5.port == 1025
+    assert scenario.control_period == 0.02 and scenario.duration == 0.0
+    assert scenario.humans == []  # tracked, not scripted
+    # Everything else is the case study's (based_on).
+    for name in ("name", "robot", "path", "safety", "braking", "human", "sensor",
+                 "static_obstacles"):
+        assert getattr(scenario, name) == getattr(case_study, name), name
 
 
 def test_bad_values_name_the_field(tmp_path):
+    case_study = model_file("scenarios/case_study.yaml")
     bad = tmp_path / "deploy.yaml"
-    bad.write_text(f"scenario: {model_file('scenarios/case_study.yaml')}\ncontrol_period: -1\n")
-    with pytest.raises(ValueError, match="deployment.control_period"):
+    bad.write_text(f"based_on: {case_study}\nhardware: {{irc5_period: -1}}\n")
+    with pytest.raises(ValueError, match="scenario.hardware.irc5_period"):
+        runner.load_deployment(bad)
+    bad.write_text(f"based_on: {case_study}\nhardware: {{skeleton: {{poses: {{timeout: 0}}}}}}\n")
+    with pytest.raises(ValueError, match="scenario.hardware.skeleton.poses.timeout"):
         runner.load_deployment(bad)
     unknown = tmp_path / "unknown.yaml"
-    unknown.write_text("scenaro: case_study.yaml\n")
-    with pytest.raises(RuntimeError, match="scenaro"):
+    unknown.write_text(f"based_on: {case_study}\nhardware: {{irc6: {{}}}}\n")
+    with pytest.raises(RuntimeError, match="irc6"):
         runner.load_deployment(unknown)
+    simulation_only = tmp_path / "simulation.yaml"
+    simulation_only.write_text(f"based_on: {case_study}\n")
+    with pytest.raises(ValueError, match="needs a hardware block"):
+        runner.load_deployment(simulation_only)
 
 
 def test_missing_file_is_a_clear_error(capsys):
@@ -113,7 +129,7 @@ def test_run_realtime_stops_on_request():
 
 @pytest.fixture
 def controller(tmp_path):
-    _, scenario = runner.load_deployment()
+    scenario = runner.load_deployment()
     config = SimulatedIrc5Config(port=0, braking=scenario.braking, duration=120.0)
     with SimulatedIrc5(make_path(scenario.path), config, log_path=tmp_path / "irc5.csv") as sim:
         yield sim
@@ -246,3 +262,84 @@ def test_an_exception_sends_zero_and_exits_with_an_error(tmp_path, controller, m
         time.sleep(0.01)
     assert before_fault[0] > 0.5  # the robot was running when the fault struck
     assert controller.status().last_command == 0.0
+
+
+# -- warm-up -------------------------------------------------------------------------------
+
+WARM_UP_CHECK = r"""
+import dataclasses, json, sys, time
+import numba
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from hrc_drake import runner
+from hrc_drake.paths import model_file
+from hrc_drake.station import Hardware, build_diagram
+from hrc_drake.systems.live_pose_source import LiveHumanPoseSource
+from hrc_drake.tracking.frames import FrameValidator
+from hrc_drake.tracking.udp import read_recording
+
+
+def compiled():
+    return {f"{name}.{attribute}": len(value.signatures)
+            for name, module in list(sys.modules.items()) if name.startswith("hrc_drake")
+            for attribute, value in vars(module).items()
+            if isinstance(value, numba.core.registry.CPUDispatcher)}
+
+
+class Recording:
+    # Recorded frames of the worker nearest the robot, one per poll, stamped as received.
+    def __init__(self, frames):
+        self.frames, self.rejected = list(frames), 0
+
+    def poll(self):
+        if not self.frames:
+            return []
+        return [dataclasses.replace(self.frames.pop(0), received=time.monotonic())]
+
+
+scenario = runner.load_deployment()
+frames = []
+for line in read_recording(model_file("recordings/worker_swap.jsonl")):
+    try:
+        frame = FrameValidator().parse(line)
+    except ValueError:
+        continue
+    if frame.body >= 0:
+        frames.append(frame)
+pelvis = [np.linalg.norm(f.keypoints()["pelvis"][:2]) for f in frames]
+nearest = int(np.argmin(pelvis))
+start = max(nearest - 40, 0)
+source = LiveHumanPoseSource(Recording(frames[start:start + 60]), scenario.human_model(),
+                             scenario.sensor.period)
+diagram, handles = build_diagram(scenario, hardware=Hardware(pose_source=source))
+before = compiled()
+seconds = runner.warm_up(handles)
+warm = compiled()
+simulator = Simulator(diagram)
+simulator.AdvanceTo(2.0)
+log = handles.logger.log()
+print(json.dumps({"before": before, "warm": warm, "after": compiled(), "seconds": seconds,
+                  "closest": float(min(pelvis)),
+                  "binding": sorted(set(log["binding_limb"]) - {""})}))
+"""
+
+
+@pytest.mark.slow
+def test_warm_up_compiles_every_kernel_the_run_calls():
+    """In a fresh interpreter: after ``warm_up`` the Diagram run on recorded frames of the
+    worker next to the robot (the fit with its calibration, the occupancy, the certificate)
+    calls no kernel that was not compiled (or loaded) yet, and the fit's kernels were
+    compiled by the warm-up itself, not by building the Diagram."""
+    result = subprocess.run([sys.executable, "-c", WARM_UP_CHECK], capture_output=True,
+                            text=True, timeout=600, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout.strip().splitlines()[-1])
+    assert figures["closest"] < 1.5  # the frames put the worker next to the robot
+    assert figures["binding"]  # ... where the occupancy bound the command
+    fit_kernels = [name for name in figures["warm"] if name.startswith(
+        ("hrc_drake.human.least_squares", "hrc_drake.human.fit_kinematics"))]
+    assert fit_kernels and all(figures["before"][name] == 0 for name in fit_kernels)
+    assert any(figures["warm"][name] > 0 for name in fit_kernels)
+    late = {name: (figures["warm"][name], count) for name, count in figures["after"].items()
+            if count > figures["warm"].get(name, 0)}
+    assert not late, f"compiled after the warm-up: {late}"

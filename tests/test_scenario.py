@@ -7,6 +7,7 @@ from hrc_drake.paths import model_file
 from hrc_drake.robot.path import load_path_config
 from hrc_drake.scenario import (
     BoxObstacle,
+    HardwareConfig,
     HumanWaypoint,
     Scenario,
     load_scenario,
@@ -153,3 +154,32 @@ def test_box_obstacle_polytope():
 def test_default_scenario_object_validates_without_humans():
     scenario = Scenario(path=load_path_config())
     scenario.validate()
+
+
+def test_based_on_starts_from_the_other_file_and_replaces_what_is_given(tmp_path):
+    base = tmp_path / "cell.yaml"
+    base.write_text(model_file("scenarios/case_study.yaml").read_text().replace(
+        "segments_file: irb140/segments.yaml",
+        f"segments_file: {model_file('irb140/segments.yaml')}"))
+    (tmp_path / "variant.yaml").write_text(
+        "based_on: cell.yaml\nname: variant\nsafety: {margin: 0.08}\nhumans: []\n")
+    variant, case_study = load_scenario(tmp_path / "variant.yaml"), load_scenario()
+    assert variant.name == "variant" and variant.humans == []
+    assert variant.safety.margin == 0.08  # replaced, key by key ...
+    assert variant.safety.stopping_time == case_study.safety.stopping_time  # ... the rest kept
+    assert variant.path == case_study.path and variant.hardware is None
+    (tmp_path / "loop.yaml").write_text("based_on: loop.yaml\n")
+    with pytest.raises(ValueError, match="already in the chain"):
+        load_scenario(tmp_path / "loop.yaml")
+    (tmp_path / "dangling.yaml").write_text("based_on: nowhere.yaml\n")
+    with pytest.raises(FileNotFoundError, match="based_on: no scenario file"):
+        load_scenario(tmp_path / "dangling.yaml")
+
+
+def test_duration_zero_only_with_hardware(case_study):
+    scenario = copy.deepcopy(case_study)
+    scenario.duration = 0.0
+    with pytest.raises(ValueError, match="scenario.duration must be > 0"):
+        scenario.validate()
+    scenario.hardware = HardwareConfig()
+    scenario.validate()  # a deployment runs until Ctrl-C

@@ -156,11 +156,11 @@ def test_ssm_system_fails_safe(kinematics):
 def test_run_refuses_the_none_law(tmp_path):
     scenario_text = load_scenario_text().replace("safety: {}", "safety: {law: none}")
     (tmp_path / "cell.yaml").write_text(scenario_text)
-    (tmp_path / "deploy.yaml").write_text("scenario: cell.yaml\n")
+    (tmp_path / "deploy.yaml").write_text("based_on: cell.yaml\nhardware: {}\n")
     with pytest.raises(ValueError, match="hrc-drake run` refuses it"):
         runner.load_deployment(tmp_path / "deploy.yaml")
     (tmp_path / "cell.yaml").write_text(scenario_text.replace("law: none", "law: ssm"))
-    _, scenario = runner.load_deployment(tmp_path / "deploy.yaml")
+    scenario = runner.load_deployment(tmp_path / "deploy.yaml")
     assert scenario.safety.law == "ssm"
 
 

@@ -87,6 +87,11 @@ class BackgroundOccupancyPredictor(LeafSystem):
         self._thread = threading.Thread(target=self._work, name="occupancy", daemon=True)
         self._thread.start()
 
+    def predict(self, poses: HumanPoses, now: float) -> Occupancy:
+        """What the worker predicts for ``poses`` requested at clock time ``now``, computed
+        in the calling thread (``OccupancyPredictor.predict``; no state changed)."""
+        return self._predictor.predict(poses, now)
+
     def close(self) -> None:
         self._closed.set()
         self._wake.set()

@@ -18,7 +18,7 @@ from hrc_drake.human.fit import FitError, fit_keypoints
 from hrc_drake.human.model import HumanModel
 from hrc_drake.human.poses import HumanPoses
 from hrc_drake.realtime import STEP_GATE, LatestSlot
-from hrc_drake.tracking.frames import HEARTBEAT_BODY
+from hrc_drake.tracking.frames import HEARTBEAT_BODY, SkeletonFrame
 from hrc_drake.tracking.udp import ReceiverConfig, SkeletonReceiver
 
 LOG = logging.getLogger("hrc_drake.tracking")
@@ -311,6 +311,19 @@ class LiveHumanPoseSource(LeafSystem):
         }
         unplaced = {body: t for body, t in unplaced.items() if now - t <= config.timeout}
         return _Tracks(bodies, unplaced, alive, rejected, False)
+
+    def warm_up(self, frames) -> HumanPoses:
+        """The poses of one body seen in ``frames`` (keypoint dicts, name -> world position,
+        in order: the first fitted cold, the next warm-started) through the same code as
+        received frames, with no state changed: it compiles (or loads) the fit's kernels
+        before a real-time run."""
+        tracks = _Tracks()
+        for keypoints in frames:
+            names = tuple(keypoints)
+            frame = SkeletonFrame(0.0, 0, names, np.array([keypoints[n] for n in names]),
+                                  np.ones(len(names)), self._clock())
+            tracks = self.step(tracks, [frame], 0.0)
+        return self.poses(tracks, 0.0)
 
     def _calibrate(self, body: int, previous: _Body | None, keypoints: dict):
         """The body's calibration with this frame, its calibrated body (or None) and the
