@@ -3,7 +3,7 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from hrc_drake.human.poses import HumanPoses
 from hrc_drake.scenario import load_scenario
@@ -81,16 +81,16 @@ class RecordingLink(LeafSystem):
     def __init__(self, period):
         super().__init__()
         self.DeclareVectorInputPort("speed_scaling", 1)
-        self.DeclareVectorOutputPort("tau_sync", 2, self._sync)
+        self.DeclareVectorOutputPort("tau_sync", 1, lambda context, output: output.SetFromVector(
+            [2.0]))
+        self.DeclareAbstractOutputPort(
+            "tau_sync_is_new", lambda: AbstractValue.Make(False),
+            lambda context, output: output.set_value(0.5 <= context.get_time() < 0.52))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._record)
         self.commands = []
 
     def _record(self, context):
         self.commands.append(self.get_input_port(0).Eval(context)[0])
-
-    def _sync(self, context, output: BasicVector):
-        t = context.get_time()
-        output.SetFromVector([1.0, 2.0] if 0.5 <= t < 0.52 else [0.0, 0.0])
 
 
 def test_hardware_replaces_the_simulated_parts(scenario):
@@ -135,6 +135,13 @@ def test_irc5_enabled_sends_delta_to_a_simulated_controller(scenario):
         enabled.irc5.port = controller.port
         diagram, handles = build_diagram(enabled)
         assert handles.irc5_output is not None
+        # The controller's progress drives the PC's tau, as in a cell (wired the same way).
+        connections = {
+            (sink.get_name(), sink.get_input_port(i).get_name()):
+                (source.get_name(), source.get_output_port(o).get_name())
+            for (sink, i), (source, o) in diagram.connection_map().items()}
+        for name in ("tau_sync", "tau_sync_is_new"):
+            assert connections[("trajectory_source", name)] == ("irc5_output", name)
         simulator = Simulator(diagram)
         simulator.set_target_realtime_rate(1.0)  # the controller runs on the wall clock
         simulator.AdvanceTo(1.5)

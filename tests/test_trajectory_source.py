@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
@@ -42,7 +43,8 @@ def out(source, context, name):
 
 def test_ports_and_initial_outputs(path):
     source, context = make(path, 1.0, initial_tau=2.2)
-    assert [source.get_input_port(i).get_name() for i in range(2)] == ["speed_scaling", "tau_sync"]
+    assert [source.get_input_port(i).get_name() for i in range(3)] == [
+        "speed_scaling", "tau_sync", "tau_sync_is_new"]
     np.testing.assert_allclose(out(source, context, "tau"), [2.2])
     np.testing.assert_allclose(out(source, context, "q"), path.value(2.2).ravel())
     np.testing.assert_allclose(
@@ -122,16 +124,19 @@ def test_non_cyclic_stops_at_the_end():
     np.testing.assert_allclose(out(source, context, "q"), [1.0])
 
 
-def test_tau_sync_resets_only_when_flagged(path):
+def test_tau_sync_resets_only_when_new(path):
     source, context = make(path, 1.0, initial_tau=1.0)
-    sync = source.GetInputPort("tau_sync")
-    sync.FixValue(context, [0.0, 5.0])
-    step(source, context)
+    sync, is_new = source.GetInputPort("tau_sync"), source.GetInputPort("tau_sync_is_new")
+    sync.FixValue(context, [5.0])
+    step(source, context)  # tau_sync_is_new not connected: tau_sync alone is ignored
     np.testing.assert_allclose(out(source, context, "tau"), [1.0 + PERIOD])
-    sync.FixValue(context, [1.0, 5.0])
+    is_new.FixValue(context, AbstractValue.Make(False))
+    step(source, context)
+    np.testing.assert_allclose(out(source, context, "tau"), [1.0 + 2 * PERIOD])
+    is_new.FixValue(context, AbstractValue.Make(True))
     step(source, context)
     np.testing.assert_allclose(out(source, context, "tau"), [5.0])
-    sync.FixValue(context, [1.0, math.nan])
+    sync.FixValue(context, [math.nan])
     step(source, context)
     np.testing.assert_allclose(out(source, context, "tau"), [5.0])
     np.testing.assert_allclose(out(source, context, "v"), np.zeros(6))

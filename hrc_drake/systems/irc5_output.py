@@ -6,6 +6,7 @@ import math
 import weakref
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrc_drake.irc5.client import Irc5Client, Irc5ClientConfig
@@ -15,7 +16,7 @@ from hrc_drake.robot.projection import PathProjector
 # Discrete state layout.
 _CONNECTED, _REPLY_AGE, _APPLIED, _PATH_ERROR = 0, 1, 2, 3
 _Q = slice(4, 10)
-_FLAG, _TAU, _UPDATE_TIME = 10, 11, 12
+_NEW_REPLY, _TAU, _UPDATE_TIME = 10, 11, 12  # _NEW_REPLY: 1.0 or 0.0
 _STATE_SIZE = 13
 
 
@@ -28,15 +29,15 @@ class Irc5Output(LeafSystem):
     Run the diagram at wall-clock rate: the link, the controller and its
     watchdog live in real time.
 
-    ``tau_sync`` = ``[1, tau]`` in the period after a new reply: the reported
-    joints projected onto ``path`` (searched near the previous projection
-    first, near ``initial_tau`` for the first reply, default the path start: a
-    path that comes back the way it went is ambiguous without a hint), carried
-    forward at the reported override since the update, so a consumer stepping
-    faster than ``period`` (``TimeScaledTrajectorySource``) follows the
-    controller smoothly. ``[0, last tau]`` otherwise, also when the joints are
-    farther than the projector's tolerance from the path (the robot is not on
-    its programmed path: do not re-synchronise on it).
+    ``tau_sync_is_new`` (a bool) is True in the period after a new reply, and
+    ``tau_sync`` is then the reported joints projected onto ``path`` (searched near the
+    previous projection first, near ``initial_tau`` for the first reply, default the path
+    start: a path that comes back the way it went is ambiguous without a hint), carried
+    forward at the reported override since the update, so a consumer stepping faster than
+    ``period`` (``TimeScaledTrajectorySource``) follows the controller smoothly. Otherwise
+    ``tau_sync_is_new`` is False and ``tau_sync`` the last projection, also when the joints
+    are farther than the projector's tolerance from the path (the robot is not on its
+    programmed path: do not re-synchronise on it).
 
     ``link_state`` = [connected (0/1), reply_age (s; inf before the first
     reply), applied_override (fraction 0-1 as last reported), path_error (rad,
@@ -56,6 +57,7 @@ class Irc5Output(LeafSystem):
         - link_state
         - measured_q
         - tau_sync
+        - tau_sync_is_new
     """
 
     def __init__(
@@ -89,8 +91,13 @@ class Irc5Output(LeafSystem):
         )
         self.DeclareVectorOutputPort("measured_q", 6, self._copy(_Q), ticket)
         self.DeclareVectorOutputPort(
-            "tau_sync", 2, self._calc_tau_sync, {self.xd_ticket(), self.time_ticket()}
+            "tau_sync", 1, self._calc_tau_sync, {self.xd_ticket(), self.time_ticket()}
         )
+        self.DeclareAbstractOutputPort(
+            "tau_sync_is_new", lambda: AbstractValue.Make(False),
+            lambda context, output: output.set_value(bool(
+                context.get_discrete_state(self._state).GetAtIndex(_NEW_REPLY) > 0.5)),
+            {self.xd_ticket()})
 
     @property
     def client(self) -> Irc5Client:
@@ -116,16 +123,16 @@ class Irc5Output(LeafSystem):
         """The projected tau, carried forward at the reported override since the update."""
         x = context.get_discrete_state(self._state).value()
         tau = x[_TAU]
-        if x[_FLAG] > 0.5:
+        if x[_NEW_REPLY] > 0.5:
             elapsed = max(context.get_time() - x[_UPDATE_TIME], 0.0)
             tau = self._projector.wrap(tau + x[_APPLIED] * elapsed)
-        output.SetFromVector([x[_FLAG], tau])
+        output.SetFromVector([tau])
 
     def _update(self, context, discrete_state) -> None:
         x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
         # Where the robot should be by now: the hint for the projection.
         hint = self._projector.wrap(x[_TAU] + x[_APPLIED] * (context.get_time() - x[_UPDATE_TIME]))
-        x[_FLAG] = 0.0
+        x[_NEW_REPLY] = 0.0
         x[_UPDATE_TIME] = context.get_time()
         if not self._finalizer.alive:
             x[_CONNECTED] = 0.0
@@ -142,5 +149,5 @@ class Irc5Output(LeafSystem):
         projection = self._projector.project(q, hint)
         x[_PATH_ERROR] = projection.distance
         if projection.distance <= self._projector.tolerance:
-            x[_FLAG] = 1.0
+            x[_NEW_REPLY] = 1.0
             x[_TAU] = projection.tau

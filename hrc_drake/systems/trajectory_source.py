@@ -9,6 +9,7 @@ plays the path at programmed speed, ``delta = 0`` holds the robot where it is.
 import logging
 import math
 
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -36,6 +37,7 @@ class TimeScaledTrajectorySource(LeafSystem):
         input_ports:
         - speed_scaling
         - tau_sync (optional)
+        - tau_sync_is_new (optional)
         output_ports:
         - q
         - v
@@ -54,10 +56,10 @@ class TimeScaledTrajectorySource(LeafSystem):
     cycles, so the unwrapped progress is ``cycles * period_of_path + tau``. A
     non-cyclic path stops at its end.
 
-    ``tau_sync`` = ``[flag, tau]`` (optional; ignored when not connected): when
-    flag > 0.5 the update sets tau to the given value (wrapped) instead of
-    advancing it, e.g. to follow the progress a real controller reports. A
-    non-finite sync value holds tau where it is.
+    ``tau_sync`` (a tau) and ``tau_sync_is_new`` (a bool; both optional, used only when
+    both are connected): while ``tau_sync_is_new`` is True the update sets tau to
+    ``tau_sync`` (wrapped) instead of advancing it, e.g. to follow the progress a real
+    controller reports (``Irc5Output``). A non-finite ``tau_sync`` holds tau where it is.
 
     Every output depends on the state only (no direct feedthrough), so the speed
     scaling can be computed from ``q`` and ``v_nominal`` and fed back:
@@ -94,7 +96,9 @@ class TimeScaledTrajectorySource(LeafSystem):
         tau, cycles = self._wrap(float(initial_tau), 0.0)
         self.DeclareDiscreteState(BasicVector([tau, cycles, 0.0, 0.0]))
         self._speed_scaling = self.DeclareVectorInputPort("speed_scaling", 1)
-        self._tau_sync = self.DeclareVectorInputPort("tau_sync", 2)
+        self._tau_sync = self.DeclareVectorInputPort("tau_sync", 1)
+        self._tau_sync_is_new = self.DeclareAbstractInputPort("tau_sync_is_new",
+                                                              AbstractValue.Make(False))
         from_state = {self.xd_ticket()}
         self.DeclareVectorOutputPort("q", size, self._calc_q, from_state)
         self.DeclareVectorOutputPort("v", size, self._calc_v, from_state)
@@ -138,13 +142,13 @@ class TimeScaledTrajectorySource(LeafSystem):
                 delta,
             )
         tau = state[_TAU] + delta * self._period
-        if self._tau_sync.HasValue(context):
-            flag, synced = self._tau_sync.Eval(context)
-            if flag > 0.5:
-                if math.isfinite(synced):
-                    tau = synced
-                else:
-                    tau, delta = state[_TAU], 0.0
+        if (self._tau_sync.HasValue(context) and self._tau_sync_is_new.HasValue(context)
+                and self._tau_sync_is_new.Eval(context) is True):
+            synced = self._tau_sync.Eval(context)[0]
+            if math.isfinite(synced):
+                tau = synced
+            else:
+                tau, delta = state[_TAU], 0.0
         tau, cycles = self._wrap(tau, state[_CYCLES])
         discrete_state.get_mutable_vector().SetFromVector([tau, cycles, delta, float(clamped)])
 
