@@ -128,15 +128,22 @@ def test_static_obstacles_are_appended():
 
 
 def test_prepared_obstacles_are_rebuilt_only_for_a_new_occupancy():
+    """A cache entry of the Context, on the occupancy input: the same object over the
+    steps of one occupancy, a new one for the next, one per Context."""
     system, context = make()
     fix(system, context, [box(0.6, 0.9)])
     step(system, context)
-    prepared = system._prepared
+    entry = system._prepared
+    assert system.get_cache_entry(entry.cache_index()).description() == "prepared obstacles"
+    prepared = entry.Eval(context)
     step(system, context)
-    assert system._prepared is prepared
+    assert entry.Eval(context) is prepared
+    other = system.CreateDefaultContext()
+    fix(system, other, [box(0.6, 0.9)])
+    assert entry.Eval(other) is not prepared
     fix(system, context, [box(0.7, 0.9)])
     step(system, context)
-    assert system._prepared is not prepared
+    assert entry.Eval(context) is not prepared
 
 
 @pytest.mark.parametrize(

@@ -11,14 +11,15 @@ cell's static obstacles):
 - ``rows: paper``: the LP (25) over the rows (11)-(14) at the nominal path velocity.
 
 Then the optional rise-rate limit and the hysteresis apply, and the outcome is kept in
-discrete state. The polytopes are stacked once per occupancy update, not once per step.
+discrete state. The polytopes are stacked once per occupancy update, not once per step (a
+cache entry on the occupancy input).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from hrc_drake.human.polytope import Occupancy
 from hrc_drake.robot.braking import BrakingConfig
@@ -99,8 +100,6 @@ class SpeedScaling(LeafSystem):
         for i, obstacle in enumerate(self._static):
             if not np.all(np.isfinite(as_vertices(obstacle, f"static_obstacles[{i}]"))):
                 raise ValueError(f"static_obstacles[{i}] has non-finite vertices")
-        self._prepared_for: tuple | None = None
-        self._prepared = None
         self._plane = config.rows == "plane"
         pending = 0
         if self._plane:
@@ -119,7 +118,13 @@ class SpeedScaling(LeafSystem):
         segment_polytope_distance(np.zeros(3), np.ones(3), np.full((1, 3), 2.0))
         size = int(getattr(segment_kinematics, "num_positions", 6))
 
-        self.DeclareAbstractInputPort("occupancy", AbstractValue.Make(Occupancy.invalid()))
+        occupancy = self.DeclareAbstractInputPort("occupancy",
+                                                  AbstractValue.Make(Occupancy.invalid()))
+        # The polytopes stacked for the solver: recomputed only when the occupancy changes.
+        self._prepared = self.DeclareCacheEntry(
+            "prepared obstacles", ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                                calc=self._calc_prepared),
+            {occupancy.ticket()})
         self.DeclareVectorInputPort("q", size)
         self.DeclareVectorInputPort("v_nominal", size)
         self.DeclareVectorInputPort("tau", 1)
@@ -146,20 +151,20 @@ class SpeedScaling(LeafSystem):
         state = context.get_discrete_state(self._state).get_value()
         output.SetFromVector(state[[BINDING_SEGMENT, BINDING_POLYTOPE, BINDING_SLICE]])
 
-    def _obstacles(self, occupancy: Occupancy):
-        """The polytopes stacked for the solver, rebuilt only when the occupancy changes."""
-        key = occupancy.slices if self._plane else occupancy.polytopes
-        if self._prepared is None or self._prepared_for is not key:
-            if self._plane:
-                slices = occupancy.slices or (
-                    ((float("inf"), occupancy.polytopes),) if occupancy.polytopes else ())
-                self._prepared = SlicedObstacles(
-                    [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices],
-                    self._static)
-            else:
-                self._prepared = PreparedObstacles(tuple(key) + self._static)
-            self._prepared_for = key
-        return self._prepared
+    def _calc_prepared(self, context, value) -> None:
+        """The cache entry: the occupancy's polytopes and the cell's stacked for the solver
+        (None for an invalid occupancy, which `_scaling` refuses before reading this)."""
+        occupancy = self.get_input_port(0).Eval(context)
+        if not isinstance(occupancy, Occupancy) or not occupancy.valid:
+            value.set_value(None)
+        elif self._plane:
+            slices = occupancy.slices or (
+                ((float("inf"), occupancy.polytopes),) if occupancy.polytopes else ())
+            value.set_value(SlicedObstacles(
+                [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices],
+                self._static))
+        else:
+            value.set_value(PreparedObstacles(tuple(occupancy.polytopes) + self._static))
 
     def _scaling(self, context, previous_delta: float, stopped: bool) -> ScalingResult:
         ports = [self.get_input_port(i) for i in range(5 if self._plane else 3)]
@@ -176,7 +181,7 @@ class SpeedScaling(LeafSystem):
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v_nominal))):
             return ScalingResult.failed("non-finite q or v_nominal")
         r_a, r_b, J_a, J_b = self._kinematics.evaluate(q)
-        obstacles = self._obstacles(occupancy)
+        obstacles = self._prepared.Eval(context)
         if not self._plane:
             upper = rise_limit(previous_delta, self._config.max_rise_rate, self._period)
             return self._solver.solve(r_a, r_b, J_a, J_b, self._clearance, v_nominal,
