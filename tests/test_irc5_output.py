@@ -160,3 +160,20 @@ def test_trajectory_source_follows_the_controller_not_its_own_delta():
     # Unsynced it would be at 1.0; the controller, with latency and ramp, is below 0.3.
     assert controller_tau < 0.3
     assert abs(tau - controller_tau) < 0.02
+
+
+def test_network_io_happens_in_the_publish_event_only():
+    """The update latches the command and copies what arrived; the publish event sends."""
+    path = cyclic_path()
+    system = make_output(50321, path)  # nobody listens: the exchanges fail, harmlessly
+    sent = []
+    exchange = system.client.update
+    system.client.update = lambda percent: sent.append(percent) or exchange(percent)
+    context = system.CreateDefaultContext()
+    system.get_input_port().FixValue(context, [0.4])
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert sent == []  # no I/O in the update
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.02)
+    assert sent and sent[-1] == pytest.approx(40.0)  # the latched command went out
+    system.close()

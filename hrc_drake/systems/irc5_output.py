@@ -3,31 +3,54 @@
 from __future__ import annotations
 
 import math
+import time
 import weakref
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrc_drake.irc5.client import Irc5Client, Irc5ClientConfig
+from hrc_drake.realtime import LatestSlot
 from hrc_drake.robot.path import cycle_of
 from hrc_drake.robot.projection import PathProjector
 
-# Discrete state layout.
+# Discrete state layout. _NEW_REPLY: 1.0 or 0.0; _REPLY_TIME: diagram time of the exchange
+# that brought the newest reply; _COMMAND: the override (fraction) the next exchange sends;
+# _REPLIES: replies copied so far.
 _CONNECTED, _REPLY_AGE, _APPLIED, _PATH_ERROR = 0, 1, 2, 3
 _Q = slice(4, 10)
-_NEW_REPLY, _TAU, _UPDATE_TIME = 10, 11, 12  # _NEW_REPLY: 1.0 or 0.0
-_STATE_SIZE = 13
+_NEW_REPLY, _TAU, _REPLY_TIME, _COMMAND, _REPLIES = 10, 11, 12, 13, 14
+_STATE_SIZE = 15
+
+
+@dataclass(frozen=True)
+class _Exchange:
+    """What one exchange with the controller left (the client's state, copied)."""
+
+    clock: float  # time.monotonic() at the end of the exchange
+    connected: bool
+    reply_age: float  # s, at `clock`
+    applied: float  # override as last reported (fraction)
+    replies: int  # replies received so far
+    joints_deg: np.ndarray | None  # of the newest reply
 
 
 class Irc5Output(LeafSystem):
     """Sends ``speed_scaling`` to the controller at ``period``; reports the link and the robot.
 
-    Each periodic update sends ``100 * delta`` (0 if not finite or outside
-    [0, 1]) through a non-blocking :class:`~hrc_drake.irc5.client.Irc5Client`,
-    which reconnects with backoff, and stores what the controller answered.
-    Run the diagram at wall-clock rate: the link, the controller and its
-    watchdog live in real time.
+    The network I/O is a periodic publish event: it sends ``100 * delta`` (0 if not
+    finite or outside [0, 1]) through a non-blocking
+    :class:`~hrc_drake.irc5.client.Irc5Client`, which reconnects with backoff, reads the
+    replies that have arrived and leaves a copy of the link's state in a slot. The
+    periodic discrete update only copies what has arrived into state (and projects a new
+    reply's joints onto the path), and latches the ``speed_scaling`` input as the command
+    the next exchange sends: the command computed in one period goes out in the next
+    step, as the controller model (``ControllerResponse``) assumes. Run the diagram at
+    wall-clock rate: the link, the controller and its watchdog live in real time, and an
+    exchange's wall-clock time is mapped onto the diagram clock at the update (its age on
+    ``time.monotonic``).
 
     ``tau_sync_is_new`` (a bool) is True in the period after a new reply, and
     ``tau_sync`` is then the reported joints projected onto ``path`` (searched near the
@@ -75,6 +98,7 @@ class Irc5Output(LeafSystem):
         self._client = Irc5Client(client_config)
         self._projector = projector or PathProjector(path)
         self._finalizer = weakref.finalize(self, self._client.close)
+        self._arrived = LatestSlot()  # the newest _Exchange
         self.period = period
 
         initial = np.zeros(_STATE_SIZE)
@@ -85,6 +109,7 @@ class Irc5Output(LeafSystem):
         self._state = self.DeclareDiscreteState(BasicVector(initial))
         self.DeclareVectorInputPort("speed_scaling", 1)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._exchange)
         ticket = {self.xd_ticket()}
         self.DeclareVectorOutputPort(
             "link_state", 4, self._copy(slice(_CONNECTED, _PATH_ERROR + 1)), ticket
@@ -124,30 +149,47 @@ class Irc5Output(LeafSystem):
         x = context.get_discrete_state(self._state).value()
         tau = x[_TAU]
         if x[_NEW_REPLY] > 0.5:
-            elapsed = max(context.get_time() - x[_UPDATE_TIME], 0.0)
+            elapsed = max(context.get_time() - x[_REPLY_TIME], 0.0)
             tau = self._projector.wrap(tau + x[_APPLIED] * elapsed)
         output.SetFromVector([tau])
 
-    def _update(self, context, discrete_state) -> None:
-        x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
-        # Where the robot should be by now: the hint for the projection.
-        hint = self._projector.wrap(x[_TAU] + x[_APPLIED] * (context.get_time() - x[_UPDATE_TIME]))
-        x[_NEW_REPLY] = 0.0
-        x[_UPDATE_TIME] = context.get_time()
+    def _exchange(self, context) -> None:
+        """The publish event: send the latched command, read the replies, leave a copy."""
         if not self._finalizer.alive:
+            return
+        command = context.get_discrete_state(self._state).GetAtIndex(_COMMAND)
+        link = self._client.update(100.0 * command if math.isfinite(command) else 0.0)
+        joints = None if link.joints_deg is None else np.array(link.joints_deg, dtype=float)
+        self._arrived.put(_Exchange(time.monotonic(), bool(link.connected), link.reply_age,
+                                    link.applied_percent / 100.0, link.replies, joints))
+
+    def _update(self, context, discrete_state) -> None:
+        """Copy what the last exchange brought into state; latch the next command."""
+        x = discrete_state.get_mutable_vector(self._state).get_mutable_value()
+        now = context.get_time()
+        x[_NEW_REPLY] = 0.0
+        delta = float(self.get_input_port().Eval(context)[0])
+        x[_COMMAND] = delta if math.isfinite(delta) else 0.0
+        exchange = self._arrived.get()
+        if not self._finalizer.alive or exchange is None:
             x[_CONNECTED] = 0.0
             return
-        delta = float(self.get_input_port().Eval(context)[0])
-        link = self._client.update(100.0 * delta if math.isfinite(delta) else 0.0)
-        x[_CONNECTED] = float(link.connected)
-        x[_REPLY_AGE] = link.reply_age
-        x[_APPLIED] = link.applied_percent / 100.0
-        if not link.new_reply:
+        since = max(time.monotonic() - exchange.clock, 0.0)  # wall s since the exchange
+        x[_CONNECTED] = float(exchange.connected)
+        x[_REPLY_AGE] = exchange.reply_age + since
+        if exchange.replies <= x[_REPLIES] or exchange.joints_deg is None:
+            x[_APPLIED] = exchange.applied
             return
-        q = np.radians(link.joints_deg)
+        # A new reply: where the robot should have been at the exchange, as the hint.
+        exchanged_at = now - since
+        hint = self._projector.wrap(x[_TAU] + x[_APPLIED] * (exchanged_at - x[_REPLY_TIME]))
+        x[_REPLIES] = exchange.replies
+        x[_APPLIED] = exchange.applied
+        q = np.radians(exchange.joints_deg)
         x[_Q] = q
         projection = self._projector.project(q, hint)
         x[_PATH_ERROR] = projection.distance
+        x[_REPLY_TIME] = exchanged_at
         if projection.distance <= self._projector.tolerance:
             x[_NEW_REPLY] = 1.0
             x[_TAU] = projection.tau
