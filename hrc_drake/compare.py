@@ -190,7 +190,7 @@ def run_case(task: tuple) -> tuple[RunMetrics, dict]:
     simulator = Simulator(diagram)
     simulator.Initialize()
     simulator.AdvanceTo(scenario.duration)
-    log = handles.logger.log()
+    log = handles.logger.log(simulator.get_context())
     kinematics = SegmentKinematics(
         make_irb140_plant(), load_segments(scenario.robot.segments_path()), 0.0
     )

@@ -259,7 +259,7 @@ def run_deployment(scenario: Scenario, stop: StopRequest, announce=print,
         if on_start is not None:
             on_start()
         stats = run_realtime(simulator, scenario.control_period, scenario.duration, stop)
-        log = handles.logger.log()
+        log = handles.logger.log(simulator.get_context())
     finally:
         sys.setswitchinterval(switch_interval)
         hardware.close()

@@ -127,7 +127,7 @@ def run_scenario(
     if handles.visualizer is not None:
         handles.visualizer.StopRecording()
         handles.visualizer.PublishRecording()
-    log = handles.logger.log()
+    log = handles.logger.log(simulator.get_context())
     # The Diagram's own plant; margin 0: the capsules themselves against the true bodies.
     kinematics = SegmentKinematics(
         handles.plant, load_segments(scenario.robot.segments_path()), 0.0
@@ -141,7 +141,7 @@ def run_scenario(
     summary["minimum_clearance_at_rest"] = float(clearances[~moving].min(initial=np.inf))
     return RunResult(
         log=log,
-        snapshots=list(handles.logger.snapshots),
+        snapshots=list(handles.logger.snapshots(simulator.get_context())),
         summary=summary,
         wall_time=time.perf_counter() - start,
     )

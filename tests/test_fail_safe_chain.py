@@ -46,7 +46,7 @@ def test_a_silent_stream_stops_the_robot_within_the_timeout_until_frames_return(
     simulator = Simulator(diagram)
     simulator.Initialize()
     simulator.AdvanceTo(6.0)
-    log = handles.logger.log()
+    log = handles.logger.log(simulator.get_context())
     time, delta = log["time"], log["delta_commanded"]
 
     assert np.all(delta[(time > 1.5) & (time < 3.0)] == 1.0)  # empty cell: full speed

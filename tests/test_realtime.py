@@ -144,9 +144,10 @@ def test_streamed_log_equals_the_kept_one(tmp_path):
             for name, value in values.items():
                 logger.GetInputPort(name).FixValue(context, value)
             logger.ForcedPublish(context)
-        logs.append(logger.log())
+        logs.append(logger.log(context))
         if stream:
-            assert logger._rows == [] and logger.snapshots == []  # nothing kept in memory
+            assert logger.snapshots(context) == []  # nothing kept in memory
+            assert logger._memory_of(context).rows == []
             logger.close_stream()
     kept, streamed = logs
     for name in ("time", "tau", "tcp_speed", "binding_slice", "q", "human_configurations"):
@@ -177,6 +178,7 @@ def test_background_pose_source_fits_off_the_step_and_times_out_when_frames_stop
     simulator = Simulator(source)
     context = simulator.get_mutable_context()
     keypoints = MODEL.keypoints(neutral(1.5))
+    source.warm_up([keypoints])  # the fit's kernels loaded (run alone, the first fit is slow)
     try:
         for k in range(1, 16):
             receiver.lines.append(encode_frame(time.time(), 3, keypoints))

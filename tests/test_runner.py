@@ -317,7 +317,7 @@ seconds = runner.warm_up(handles)
 warm = compiled()
 simulator = Simulator(diagram)
 simulator.AdvanceTo(2.0)
-log = handles.logger.log()
+log = handles.logger.log(simulator.get_context())
 print(json.dumps({"before": before, "warm": warm, "after": compiled(), "seconds": seconds,
                   "closest": float(min(pelvis)),
                   "binding": sorted(set(log["binding_limb"]) - {""})}))

@@ -45,7 +45,7 @@ def test_logger_records_rows_names_and_snapshots(kinematics):
     for k, binding in enumerate([[1, 0, 2], [3, 1, -1], [-1, -1, -1]]):
         fix_inputs(logger, context, 0.1 * k, binding, occupancy)
         logger.ForcedPublish(context)
-    log = logger.log()
+    log = logger.log(context)
     assert list(log["binding_segment"]) == ["forearm", "tool", ""]
     assert list(log["binding_limb"]) == ["worker:forearm_left", "fence", ""]
     np.testing.assert_array_equal(log["binding_slice"], [2, -1, -1])
@@ -56,7 +56,12 @@ def test_logger_records_rows_names_and_snapshots(kinematics):
     expected = np.linalg.norm(kinematics.tcp_jacobian(q)[:, 0])
     np.testing.assert_allclose(log["tcp_speed"], expected)
     assert log["human_configurations"].shape == (3, 1, 12)
-    assert [t for t, _ in logger.snapshots] == [0.0, pytest.approx(0.2)]
+    assert [t for t, _ in logger.snapshots(context)] == [0.0, pytest.approx(0.2)]
+    # The log lives in the Context: another one holds its own.
+    other = logger.CreateDefaultContext()
+    fix_inputs(logger, other, 0.0, [1, 0, 2], occupancy)
+    logger.ForcedPublish(other)
+    assert len(logger.log(other)["time"]) == 1 and len(logger.log(context)["time"]) == 3
 
 
 def test_csv_round_trip(kinematics, tmp_path):
@@ -65,7 +70,7 @@ def test_csv_round_trip(kinematics, tmp_path):
     for k in range(5):
         fix_inputs(logger, context, 0.004 * k, [0, 0, k % 3 - 1], Occupancy())
         logger.ForcedPublish(context)
-    log = logger.log()
+    log = logger.log(context)
     path = write_log_csv(tmp_path / "log.csv", log)
     header = path.read_text().splitlines()[0].split(",")
     assert header[:10] == [

@@ -86,7 +86,7 @@ def test_build_diagram_wires_every_law_and_the_robot_moves(scenario, law):
     simulator = Simulator(diagram)
     simulator.Initialize()
     simulator.AdvanceTo(2.0)
-    log = handles.logger.log()
+    log = handles.logger.log(simulator.get_context())
     # The worker waits at the door (6 m): every law lets the robot run.
     assert log["delta_commanded"][-1] == 1.0
     assert log["tau"][-1] > 0.5

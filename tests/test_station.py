@@ -107,7 +107,7 @@ def test_hardware_replaces_the_simulated_parts(scenario):
     context = handles.trajectory_source.GetMyContextFromRoot(simulator.get_context())
     tau = handles.trajectory_source.GetOutputPort("tau").Eval(context)[0]
     assert tau > 2.0  # re-synchronised to 2 s at t = 0.5, then advanced
-    assert handles.logger.log()["human_configurations"].shape[1] == 0
+    assert handles.logger.log(simulator.get_context())["human_configurations"].shape[1] == 0
 
 
 def test_meshcat_gets_robot_humans_and_cell(scenario):
@@ -119,7 +119,7 @@ def test_meshcat_gets_robot_humans_and_cell(scenario):
     assert meshcat.HasPath("hrc/humans/0/thorax")
     assert meshcat.HasPath("hrc/occupancy")
     assert handles.visualizer is not None
-    assert np.isfinite(handles.logger.log()["tcp_speed"]).all()
+    assert np.isfinite(handles.logger.log(simulator.get_context())["tcp_speed"]).all()
 
 
 def test_irc5_enabled_sends_delta_to_a_simulated_controller(scenario):

@@ -1,8 +1,10 @@
 """Logs a run at the control rate: the Fig. 9 signals, the robot and the humans.
 
-``RunLogger`` samples its inputs every control period into arrays (Drake's
-``VectorLogSink`` cannot hold the occupancy or the names of what binds), and
-keeps the predicted occupancy every ``snapshot_period`` for the HTML replay; or,
+``RunLogger`` samples its inputs every control period into arrays, kept per Context as
+Drake's ``VectorLogSink`` keeps its log (a cache entry that nothing invalidates, written
+by the publish event; ``VectorLogSink`` itself cannot hold the occupancy or the names of
+what binds), and keeps the predicted occupancy every ``snapshot_period`` for the HTML
+replay; or,
 after ``stream_to(path)`` (the real-time runner), writes each row to ``log.csv`` as it
 is sampled and keeps nothing in memory, so a run of any length uses the same memory.
 ``write_log_csv`` / ``read_log_csv`` store a log as ``log.csv``: enough to
@@ -11,11 +13,12 @@ replay the run against the humans' true bodies without the simulation.
 
 import csv
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from hrc_drake.human.polytope import Occupancy
 from hrc_drake.human.poses import CONFIGURATION_SIZE
@@ -40,6 +43,18 @@ SCALAR_COLUMNS = (
     "cycle",
     "binding_slice",
 )
+
+
+@dataclass
+class _Memory:
+    """The rows of one Context's log (``RunLogger``'s cache entry)."""
+
+    rows: list = field(default_factory=list)
+    q: list = field(default_factory=list)
+    humans: list = field(default_factory=list)
+    binding_segment: list = field(default_factory=list)
+    binding_limb: list = field(default_factory=list)
+    snapshots: list = field(default_factory=list)
 
 
 class RunLogger(LeafSystem):
@@ -105,11 +120,14 @@ class RunLogger(LeafSystem):
         self.DeclarePeriodicPublishEvent(period, 0.0, self._record)
         self.DeclareForcedPublishEvent(self._record)
         self._dof = n
-        self.clear()
+        self._memory = self.DeclareCacheEntry(
+            "run log", ValueProducer(allocate=lambda: AbstractValue.Make(_Memory()),
+                                     calc=lambda context, value: None),
+            {self.nothing_ticket()})
 
     def stream_to(self, path: Path) -> Path:
         """From now on write each row to ``path`` (a ``log.csv``, header first) instead of
-        keeping it; no snapshots are kept. :meth:`log` reads the file back."""
+        keeping it in the Context; no snapshots are kept. :meth:`log` reads the file back."""
         self.close_stream()
         self._stream_path = Path(path)
         self._stream = self._stream_path.open("w", newline="")
@@ -124,14 +142,13 @@ class RunLogger(LeafSystem):
             stream.close()
             self._stream = self._writer = None
 
-    def clear(self) -> None:
-        """Forget what was logged (before re-running a simulation)."""
-        self._rows: list[np.ndarray] = []
-        self._q: list[np.ndarray] = []
-        self._humans: list[np.ndarray] = []
-        self._binding_segment: list[str] = []
-        self._binding_limb: list[str] = []
-        self.snapshots: list[tuple[float, tuple]] = []
+    def _memory_of(self, context) -> "_Memory":
+        return self._memory.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()
+
+    def snapshots(self, root_context) -> list[tuple[float, tuple]]:
+        """(time, polytopes) every ``snapshot_period`` logged in ``root_context`` (the
+        Simulator's; none when streamed)."""
+        return self._memory_of(self.GetMyContextFromRoot(root_context)).snapshots
 
     def _port(self, name, context):
         return self._ports[name].Eval(context)
@@ -167,14 +184,15 @@ class RunLogger(LeafSystem):
             self._writer.writerow(_csv_row(row, segment_name, limb_name,
                                            np.concatenate((q, humans))))
             return
-        self._rows.append(row)
-        self._q.append(q)
+        memory = self._memory_of(context)
+        memory.rows.append(row)
+        memory.q.append(q)
         if self.human_names:
-            self._humans.append(humans)
-        self._binding_segment.append(segment_name)
-        self._binding_limb.append(limb_name)
-        if t + 1e-9 >= len(self.snapshots) * self._snapshot_period:
-            self.snapshots.append((t, occupancy.polytopes if occupancy.valid else ()))
+            memory.humans.append(humans)
+        memory.binding_segment.append(segment_name)
+        memory.binding_limb.append(limb_name)
+        if t + 1e-9 >= len(memory.snapshots) * self._snapshot_period:
+            memory.snapshots.append((t, occupancy.polytopes if occupancy.valid else ()))
 
     def _polytope_name(self, occupancy, index: int) -> str:
         if index < 0:
@@ -192,23 +210,25 @@ class RunLogger(LeafSystem):
             return self.human_names[human]
         return str(human)
 
-    def log(self) -> dict:
-        """The log as arrays: the scalar columns, ``q`` (n, 6), ``human_configurations``
-        (n, k, 12), ``binding_segment`` and ``binding_limb`` (n,) strings; when streamed,
-        read back from the file (:meth:`stream_to`)."""
+    def log(self, root_context) -> dict:
+        """The log of ``root_context`` (the Simulator's) as arrays: the scalar columns, ``q``
+        (n, 6), ``human_configurations`` (n, k, 12), ``binding_segment`` and
+        ``binding_limb`` (n,) strings; when streamed, read back from the file
+        (:meth:`stream_to`)."""
         if getattr(self, "_writer", None) is not None:
             self._stream.flush()
             log = read_log_csv(self._stream_path)
             log["human_names"] = self.human_names
             return log
-        rows = np.array(self._rows).reshape(-1, len(SCALAR_COLUMNS))
+        memory = self._memory_of(self.GetMyContextFromRoot(root_context))
+        rows = np.array(memory.rows).reshape(-1, len(SCALAR_COLUMNS))
         log = {name: rows[:, i] for i, name in enumerate(SCALAR_COLUMNS)}
-        log["q"] = np.array(self._q).reshape(len(rows), self._dof)
-        log["human_configurations"] = np.array(self._humans).reshape(
+        log["q"] = np.array(memory.q).reshape(len(rows), self._dof)
+        log["human_configurations"] = np.array(memory.humans).reshape(
             len(rows), len(self.human_names), CONFIGURATION_SIZE
         )
-        log["binding_segment"] = np.array(self._binding_segment, dtype=object)
-        log["binding_limb"] = np.array(self._binding_limb, dtype=object)
+        log["binding_segment"] = np.array(memory.binding_segment, dtype=object)
+        log["binding_limb"] = np.array(memory.binding_limb, dtype=object)
         log["human_names"] = self.human_names
         return log
 
