@@ -37,7 +37,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import PortDataType
 
-from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanPoses
+from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanConfigurations
 from hrc_drake.paths import model_file
 from hrc_drake.plots import paper_threshold, plot_scaling_distance, plot_tcp_speed
 from hrc_drake.realtime import (
@@ -195,7 +195,7 @@ def warm_up(handles: StationHandles) -> float:
     scenario, path = handles.scenario, handles.path
     model = scenario.human_model()
     worker = warm_worker(model)
-    poses = HumanPoses(worker[None], np.zeros(1))
+    poses = HumanConfigurations(worker[None], np.zeros(1))
     if hasattr(handles.pose_source, "warm_up"):
         poses = handles.pose_source.warm_up(warm_frames(model, worker))
         if not (poses.valid and len(poses.ids) == 1):
@@ -205,7 +205,7 @@ def warm_up(handles: StationHandles) -> float:
         raise RuntimeError("warm-up: no occupancy predicted for the warm-up worker")
     tau = path.start_time()
     q = path.value(tau)[:, 0]
-    inputs = {"occupancy": occupancy, "human_poses": poses, "q": q,
+    inputs = {"occupancy": occupancy, "measured_configurations": poses, "q": q,
               "v_nominal": path.EvalDerivative(tau, 1)[:, 0], "tau": [tau]}
     law = handles.speed_scaling
     scratch = law.CreateDefaultContext()

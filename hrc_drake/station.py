@@ -3,9 +3,9 @@
 ``build_diagram(scenario, meshcat=None, hardware=None)`` wires (cf.
 ``MakeHardwareStation`` in R. Tedrake's *manipulation* package)::
 
-    pose source --human_poses--> OccupancyPredictor --occupancy--> SpeedScaling
+    pose source --measured_configurations--> OccupancyPredictor --occupancy--> SpeedScaling
     (or the speed law of scenario.safety.law, hrc_drake.systems.speed_laws: ssm and zone
-     read human_poses, none reads nothing; the occupancy is predicted for every law, for
+     read measured_configurations, none reads nothing; the occupancy is predicted for every law, for
      the log and the replay)
     SpeedScaling --speed_scaling (commanded)--> ControllerResponse
     ControllerResponse --applied_speed_scaling--> TimeScaledTrajectorySource
@@ -49,8 +49,8 @@ from hrc_drake.visualization import HumanOccupancyVisualizer, draw_polytopes
 class Hardware:
     """The systems of a real cell, used by ``build_diagram`` instead of the simulated ones.
 
-    ``pose_source``: any system with an abstract ``human_poses`` output
-    (``HumanPoses``), e.g. ``LiveHumanPoseSource``; it replaces the scripted
+    ``pose_source``: any system with an abstract ``measured_configurations`` output
+    (``HumanConfigurations``), e.g. ``LiveHumanPoseSource``; it replaces the scripted
     humans. ``irc5_output``: a system with a ``speed_scaling`` input and a
     ``tau_sync`` / ``tau_sync_is_new`` outputs (``Irc5Output``); it replaces the one the
     scenario's ``irc5`` block would create; either one's ``tau_sync`` drives the
@@ -174,7 +174,8 @@ def build_diagram(
             **background,
         ),
     )
-    builder.Connect(pose_source.GetOutputPort("human_poses"), predictor.GetInputPort("human_poses"))
+    builder.Connect(pose_source.GetOutputPort("measured_configurations"),
+                    predictor.GetInputPort("measured_configurations"))
 
     # The one IRB 140 of the Diagram: posed from q for the SceneGraph, and read by every
     # system that needs the robot's kinematics (the speed law, the logger).
@@ -194,7 +195,7 @@ def build_diagram(
     source = builder.AddNamedSystem("trajectory_source", TimeScaledTrajectorySource(path, period))
     connect_speed_law(builder, scaling, {
         "occupancy": predictor.GetOutputPort("occupancy"),
-        "human_poses": pose_source.GetOutputPort("human_poses"),
+        "measured_configurations": pose_source.GetOutputPort("measured_configurations"),
         "q": source.GetOutputPort("q"),
         "v_nominal": source.GetOutputPort("v_nominal"),
         "tau": source.GetOutputPort("tau"),
@@ -258,7 +259,8 @@ def build_diagram(
             "human_visualizer", HumanOccupancyVisualizer(meshcat, model, sensor_period)
         )
         builder.Connect(
-            pose_source.GetOutputPort("human_poses"), human_visualizer.GetInputPort("human_poses")
+            pose_source.GetOutputPort("measured_configurations"),
+            human_visualizer.GetInputPort("measured_configurations"),
         )
         builder.Connect(
             predictor.GetOutputPort("occupancy"), human_visualizer.GetInputPort("occupancy")

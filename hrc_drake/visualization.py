@@ -18,7 +18,7 @@ from pydrake.systems.framework import LeafSystem
 from scipy.spatial import ConvexHull, QhullError
 
 from hrc_drake.human.polytope import Occupancy, Polytope
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 
 _PALETTE = (
     (0.90, 0.30, 0.25),
@@ -106,7 +106,7 @@ class HumanOccupancyVisualizer(LeafSystem):
 
     Publishes every ``period`` (the sensor period: nothing changes faster).
     Paths no longer drawn (a human left, fewer polytopes) are deleted. The
-    bodies are drawn from ``human_poses`` through ``model.limb_vertices``: in
+    bodies are drawn from ``measured_configurations`` through ``model.limb_vertices``: in
     simulation that is the sensor's (delayed) view, in a cell the tracker's.
     The whole horizon's occupancy is drawn at ``{prefix}/occupancy``; with
     ``draw_slices`` the earlier time slices too, each in its own folder
@@ -116,7 +116,7 @@ class HumanOccupancyVisualizer(LeafSystem):
 
         name: HumanOccupancyVisualizer
         input_ports:
-        - human_poses
+        - measured_configurations
         - occupancy
     """
 
@@ -128,7 +128,8 @@ class HumanOccupancyVisualizer(LeafSystem):
         self._model = model
         self._prefix = prefix
         self._drawn: set = set()
-        self.DeclareAbstractInputPort("human_poses", AbstractValue.Make(HumanPoses()))
+        self.DeclareAbstractInputPort("measured_configurations",
+                                      AbstractValue.Make(HumanConfigurations()))
         self.DeclareAbstractInputPort("occupancy", AbstractValue.Make(Occupancy()))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._draw)
         self.DeclareForcedPublishEvent(self._draw)

@@ -1,4 +1,4 @@
-"""Per-human bodies and margins: grown limbs, the model cache, HumanPoses' new fields."""
+"""Per-human bodies and margins: grown limbs, the model cache, HumanConfigurations' new fields."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from hrc_drake.human import BodyDimensions, HumanModel, HumanPoses
+from hrc_drake.human import BodyDimensions, HumanConfigurations, HumanModel
 from hrc_drake.human.bodies import MARGIN_STEP, ModelCache, quantized_margin
 
 BASE = HumanModel()
@@ -51,13 +51,13 @@ def test_margins_round_up_and_models_are_shared():
     assert cache.model(short, 0.032) is not a
 
 
-def test_human_poses_carry_bodies_and_margins_with_defaults():
+def test_measured_configurations_carry_bodies_and_margins_with_defaults():
     p = np.zeros((2, 12))
-    poses = HumanPoses(configurations=p, times=np.zeros(2))
+    poses = HumanConfigurations(configurations=p, times=np.zeros(2))
     assert poses.bodies == (None, None) and np.all(poses.margins == 0.0)
     with pytest.raises(ValueError, match="margins"):
-        HumanPoses(configurations=p, times=np.zeros(2), margins=[0.1, -0.1])
+        HumanConfigurations(configurations=p, times=np.zeros(2), margins=[0.1, -0.1])
     with pytest.raises(ValueError, match="bodies"):
-        HumanPoses(configurations=p, times=np.zeros(2), bodies=(None,))
+        HumanConfigurations(configurations=p, times=np.zeros(2), bodies=(None,))
     with pytest.raises(ValueError, match="margin"):
         HumanModel(margin=-0.01)

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from hrc_drake.human import HumanModel
 from hrc_drake.human.motion import MotionSegment, admissible_motion
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.robot.braking import BrakingConfig, StopProfile, committed_overrides, step_override
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
@@ -289,7 +289,7 @@ def test_no_admissible_human_touches_the_moving_robot(case):
         if step % steps_per_update == 0:
             predicted = max(now - sensor_period, 0.0)
             measured = max(predicted - sensor_period, 0.0) - latency
-            poses = HumanPoses(motion(measured)[None], np.array([measured]))
+            poses = HumanConfigurations(motion(measured)[None], np.array([measured]))
             occupancy = prediction.predict(poses, predicted)
             obstacles = SlicedObstacles([(s.time, s.polytopes) for s in occupancy.slices])
         ends = ends_at(tau)

@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.systems.human_pose_source import PiecewiseLinearMotion, ScriptedHumanPoseSource
 
 
@@ -35,7 +35,7 @@ def test_motion_rejects_bad_scripts():
 
 def test_ports():
     source = ScriptedHumanPoseSource([walk()], 1 / 30, 0.05)
-    assert source.get_output_port(0).get_name() == "human_poses"
+    assert source.get_output_port(0).get_name() == "measured_configurations"
     assert source.get_output_port(1).get_name() == "true_configurations"
     assert source.num_input_ports() == 0
 
@@ -45,7 +45,7 @@ class PoseRecorder(LeafSystem):
 
     def __init__(self, period):
         super().__init__()
-        self.DeclareAbstractInputPort("human_poses", _abstract_poses())
+        self.DeclareAbstractInputPort("measured_configurations", _abstract_poses())
         self.DeclareVectorInputPort("true_configurations", 12)
         # The offset keeps recording times off the sensor grid, away from ties.
         self.DeclarePeriodicPublishEvent(period, 0.0011, self._record)
@@ -60,7 +60,7 @@ class PoseRecorder(LeafSystem):
 def _abstract_poses():
     from pydrake.common.value import AbstractValue
 
-    return AbstractValue.Make(HumanPoses())
+    return AbstractValue.Make(HumanConfigurations())
 
 
 @settings(deadline=None, max_examples=6)

@@ -7,7 +7,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrc_drake.human.fit import arm_angles_from_unit
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.systems.live_pose_source import (
     LiveHumanPoseSource,
     LiveInputConfig,
@@ -85,8 +85,8 @@ class Rig:
     def advance(self, t):
         self.simulator.AdvanceTo(t)
 
-    def poses(self) -> HumanPoses:
-        return self.system.GetOutputPort("human_poses").Eval(self.context)
+    def poses(self) -> HumanConfigurations:
+        return self.system.GetOutputPort("measured_configurations").Eval(self.context)
 
     def rejected(self):
         return self.system.GetOutputPort("rejected_frames").Eval(self.context)[0]
@@ -298,7 +298,7 @@ def test_live_input_config_loads_from_yaml_and_builds_a_source():
     source = make_live_pose_source(config, MODEL, PERIOD)
     try:
         assert source.receiver.address[1] > 0
-        assert source.GetOutputPort("human_poses") is not None
+        assert source.GetOutputPort("measured_configurations") is not None
     finally:
         source.receiver.close()
     config.receiver.port = 70000

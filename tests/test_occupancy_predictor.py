@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from hrc_drake.human import HumanModel, HumanPoses, Occupancy, predict_occupancy
+from hrc_drake.human import HumanConfigurations, HumanModel, Occupancy, predict_occupancy
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 
 MODEL = HumanModel()
@@ -35,9 +35,9 @@ def outputs(system, context):
 
 
 def test_ports_and_initial_prediction():
-    poses = HumanPoses(np.array([neutral()]), np.array([0.0]), ("worker",))
+    poses = HumanConfigurations(np.array([neutral()]), np.array([0.0]), ("worker",))
     system, context = run(poses)
-    assert system.get_input_port(0).get_name() == "human_poses"
+    assert system.get_input_port(0).get_name() == "measured_configurations"
     occupancy, horizon = outputs(system, context)
     assert occupancy.valid and len(occupancy.polytopes) == 7
     assert horizon == pytest.approx(TS + PERIOD)
@@ -49,7 +49,7 @@ def test_ports_and_initial_prediction():
 
 
 def test_horizon_grows_with_the_age_of_each_measurement():
-    poses = HumanPoses(np.array([neutral(), neutral(3.0)]), np.array([0.1, 0.2]))
+    poses = HumanConfigurations(np.array([neutral(), neutral(3.0)]), np.array([0.1, 0.2]))
     system, context = run(poses, until=0.41)
     occupancy, horizon = outputs(system, context)
     # The last update ran at t = 0.40 (a multiple of the period): ages 0.3 and 0.2.
@@ -62,7 +62,7 @@ def test_horizon_grows_with_the_age_of_each_measurement():
 
 
 def test_empty_cell_is_valid_and_empty():
-    system, context = run(HumanPoses(), until=0.1)
+    system, context = run(HumanConfigurations(), until=0.1)
     occupancy, horizon = outputs(system, context)
     assert occupancy.valid and occupancy.polytopes == () and horizon == 0.0
 
@@ -70,9 +70,9 @@ def test_empty_cell_is_valid_and_empty():
 @pytest.mark.parametrize(
     "poses",
     [
-        HumanPoses.invalid(),
-        HumanPoses(np.array([neutral()]), np.array([5.0])),  # from the future
-        HumanPoses(np.array([np.full(12, np.nan)]), np.array([0.0])),  # NaN configuration
+        HumanConfigurations.invalid(),
+        HumanConfigurations(np.array([neutral()]), np.array([5.0])),  # from the future
+        HumanConfigurations(np.array([np.full(12, np.nan)]), np.array([0.0])),  # NaN configuration
     ],
 )
 def test_bad_poses_give_invalid_occupancy(poses):
@@ -83,7 +83,7 @@ def test_bad_poses_give_invalid_occupancy(poses):
 
 def test_measurement_slightly_ahead_of_the_clock_is_tolerated():
     system = OccupancyPredictor(MODEL, TS, PERIOD)
-    occupancy = system.predict(HumanPoses(np.array([neutral()]), np.array([1.0005])), 1.0)
+    occupancy = system.predict(HumanConfigurations(np.array([neutral()]), np.array([1.0005])), 1.0)
     assert occupancy.valid and occupancy.horizon == pytest.approx(TS + PERIOD)
 
 
@@ -100,10 +100,10 @@ def test_state_changes_only_at_updates():
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     port = system.get_input_port(0)
-    port.FixValue(context, HumanPoses(np.array([neutral()]), np.array([0.0])))
+    port.FixValue(context, HumanConfigurations(np.array([neutral()]), np.array([0.0])))
     simulator.AdvanceTo(0.05)
     assert system.GetOutputPort("occupancy").Eval(context).valid
-    port.FixValue(context, HumanPoses.invalid())
+    port.FixValue(context, HumanConfigurations.invalid())
     assert system.GetOutputPort("occupancy").Eval(context).valid  # held until the next update
     simulator.AdvanceTo(0.09)  # passes the update at t = 0.08
     assert not system.GetOutputPort("occupancy").Eval(context).valid

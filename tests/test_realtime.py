@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from hrc_drake.human import HumanModel, HumanPoses, Occupancy
+from hrc_drake.human import HumanConfigurations, HumanModel, Occupancy
 from hrc_drake.human.polytope import Polytope
 from hrc_drake.realtime import STEP_GATE, LatestSlot, StepGate, collect_garbage, pin_threads
 from hrc_drake.robot.irb140 import make_irb140_plant
@@ -79,7 +79,7 @@ def test_background_prediction_matches_a_synchronous_one_with_the_lag_added():
     lag = 2 * PERIOD
     system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD, max_lag=lag)
     reference = OccupancyPredictor(MODEL, TS, PERIOD + lag)
-    poses = HumanPoses(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     system.get_input_port(0).FixValue(context, poses)
@@ -105,7 +105,7 @@ def test_background_prediction_matches_a_synchronous_one_with_the_lag_added():
 
 def test_a_worker_that_falls_behind_stops_the_robot():
     system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD)
-    poses = HumanPoses(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     system.get_input_port(0).FixValue(context, poses)
@@ -184,7 +184,7 @@ def test_background_pose_source_fits_off_the_step_and_times_out_when_frames_stop
             receiver.lines.append(encode_frame(time.time(), 3, keypoints))
             time.sleep(period)
             simulator.AdvanceTo(k * period)
-        poses = source.GetOutputPort("human_poses").Eval(context)
+        poses = source.GetOutputPort("measured_configurations").Eval(context)
         assert poses.valid and poses.ids == (3,)
         assert poses.times[0] <= context.get_time()  # on the diagram clock, not ahead
         np.testing.assert_allclose(poses.configurations[0][:2], [1.5, 0.0], atol=0.02)
@@ -192,14 +192,14 @@ def test_background_pose_source_fits_off_the_step_and_times_out_when_frames_stop
         for k in range(16, 30):  # no more frames: stale after the timeout (0.25 s)
             time.sleep(period)
             simulator.AdvanceTo(k * period)
-        assert not source.GetOutputPort("human_poses").Eval(context).valid
+        assert not source.GetOutputPort("measured_configurations").Eval(context).valid
     finally:
         source.close()
 
 
 def test_a_late_prediction_is_kept_for_the_certificate_when_asked():
     system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD, keep_late=True)
-    poses = HumanPoses(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     system.get_input_port(0).FixValue(context, poses)

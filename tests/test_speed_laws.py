@@ -9,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrc_drake import runner
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.robot.braking import BrakingConfig
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
@@ -26,8 +26,8 @@ from hrc_drake.systems.zone_speed_scaling import ZoneSpeedScaling
 OUTPUTS = ["speed_scaling", "min_distance", "binding"]
 INPUTS = {
     "occupancy": ["occupancy", "q", "v_nominal", "tau", "controller_state"],
-    "ssm": ["human_poses", "q", "v_nominal"],
-    "zone": ["human_poses"],
+    "ssm": ["measured_configurations", "q", "v_nominal"],
+    "zone": ["measured_configurations"],
     "none": [],
 }
 CLASSES = {"occupancy": SpeedScaling, "ssm": SsmSpeedScaling, "zone": ZoneSpeedScaling,
@@ -108,7 +108,7 @@ def make_ssm(kinematics):
 
 def ssm_step(system, context, poses, t=1.0, q=None, v=None):
     context.SetTime(t)
-    system.GetInputPort("human_poses").FixValue(context, poses)
+    system.GetInputPort("measured_configurations").FixValue(context, poses)
     system.GetInputPort("q").FixValue(context, np.zeros(6) if q is None else q)
     system.GetInputPort("v_nominal").FixValue(context, np.full(6, 0.5) if v is None else v)
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
@@ -120,7 +120,7 @@ def ssm_step(system, context, poses, t=1.0, q=None, v=None):
 def standing(x, measured):
     p = np.zeros(12)
     p[0], p[2], p[7], p[11] = x, np.pi, np.pi, np.pi
-    return HumanPoses(p[None], np.array([measured]))
+    return HumanConfigurations(p[None], np.array([measured]))
 
 
 def test_ssm_system_is_the_maths_on_the_models_keypoints(kinematics):
@@ -143,10 +143,10 @@ def test_ssm_system_is_the_maths_on_the_models_keypoints(kinematics):
 def test_ssm_system_fails_safe(kinematics):
     system, context = make_ssm(kinematics)
     assert ssm_step(system, context, standing(6.0, 0.95))[0] == 1.0
-    assert ssm_step(system, context, HumanPoses.invalid())[0] == 0.0
+    assert ssm_step(system, context, HumanConfigurations.invalid())[0] == 0.0
     assert ssm_step(system, context, standing(6.0, 1.5))[0] == 0.0  # from the future
     assert ssm_step(system, context, standing(6.0, 0.95), q=np.full(6, np.nan))[0] == 0.0
-    assert ssm_step(system, context, HumanPoses())[0] == 1.0  # nobody in the cell
+    assert ssm_step(system, context, HumanConfigurations())[0] == 1.0  # nobody in the cell
     unconnected = make_ssm(kinematics)
     unconnected[1].SetDiscreteState(unconnected[0].EvalUniquePeriodicDiscreteUpdate(
         unconnected[1]))

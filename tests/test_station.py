@@ -5,7 +5,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import LeafSystem
 
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.scenario import load_scenario
 from hrc_drake.station import Hardware, build_diagram
 
@@ -69,9 +69,9 @@ class EmptyCell(LeafSystem):
     def __init__(self):
         super().__init__()
         self.DeclareAbstractOutputPort(
-            "human_poses",
-            lambda: AbstractValue.Make(HumanPoses()),
-            lambda context, output: output.set_value(HumanPoses()),
+            "measured_configurations",
+            lambda: AbstractValue.Make(HumanConfigurations()),
+            lambda context, output: output.set_value(HumanConfigurations()),
         )
 
 

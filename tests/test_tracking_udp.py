@@ -177,7 +177,7 @@ def test_stream_cli_sends_a_recording(receiver, tmp_path, capsys):
     assert "needs its AMC" in capsys.readouterr().err
 
 
-def test_recording_over_udp_becomes_human_poses():
+def test_recording_over_udp_becomes_measured_configurations():
     """The shipped recording, streamed over loopback, fitted by LiveHumanPoseSource."""
     lines = read_recording(model_file("recordings/worker_swap.jsonl"))
     worker = [line for line in lines if '"body":1' in line][60:90]
@@ -187,7 +187,7 @@ def test_recording_over_udp_becomes_human_poses():
         assert stream_recording(worker, receiver.address[1], speed=math.inf) == 30
         select.select([receiver], [], [], 1.0)
         simulator.AdvanceTo(1 / 30)
-        poses = source.GetOutputPort("human_poses").Eval(simulator.get_context())
+        poses = source.GetOutputPort("measured_configurations").Eval(simulator.get_context())
         assert poses.valid and poses.ids == (1,)
         assert 1.0 < poses.configurations[0, 0] < 2.8
         residual = source.GetOutputPort("fit_residual").Eval(simulator.get_context())[0]

@@ -4,7 +4,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 
 from hrc_drake.human import HumanModel
 from hrc_drake.human.polytope import Occupancy, OccupancySlice, Polytope
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.visualization import (
     HumanOccupancyVisualizer,
     draw_body,
@@ -70,11 +70,12 @@ def test_visualizer_system_draws_and_deletes(meshcat):
     standing[[7, 11]] = np.radians(170)
     visualizer = HumanOccupancyVisualizer(meshcat, model, 0.1, prefix="sys")
     assert [visualizer.get_input_port(i).get_name() for i in range(2)] == [
-        "human_poses",
+        "measured_configurations",
         "occupancy",
     ]
     context = visualizer.CreateDefaultContext()
-    visualizer.get_input_port(0).FixValue(context, HumanPoses(standing[None, :], np.zeros(1)))
+    visualizer.get_input_port(0).FixValue(
+        context, HumanConfigurations(standing[None, :], np.zeros(1)))
     occupancy = Occupancy((Polytope("head", cube(), human=0),), 0.5)
     visualizer.get_input_port(1).FixValue(context, occupancy)
     visualizer.ForcedPublish(context)
@@ -87,7 +88,7 @@ def test_visualizer_system_draws_and_deletes(meshcat):
     visualizer.ForcedPublish(context)
     assert meshcat.HasPath("sys/occupancy_slices/slice_0/human_0_head_0")
     assert not meshcat.HasPath("sys/occupancy_slices/slice_1")  # the last is `occupancy`
-    visualizer.get_input_port(0).FixValue(context, HumanPoses.invalid())
+    visualizer.get_input_port(0).FixValue(context, HumanConfigurations.invalid())
     visualizer.get_input_port(1).FixValue(context, Occupancy.invalid())
     visualizer.ForcedPublish(context)
     assert not meshcat.HasPath("sys/humans/0/thorax")

@@ -5,7 +5,7 @@ import math
 import numpy as np
 
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.safety.zone import ZoneConfig, zone_speed_scaling
 from hrc_drake.systems.zone_speed_scaling import ZoneSpeedScaling
 
@@ -43,7 +43,7 @@ def make_system(**kw):
 
 def step(system, context, poses, t=1.0):
     context.SetTime(t)
-    system.GetInputPort("human_poses").FixValue(context, poses)
+    system.GetInputPort("measured_configurations").FixValue(context, poses)
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
     return system.GetOutputPort("speed_scaling").Eval(context)[0]
 
@@ -51,7 +51,7 @@ def step(system, context, poses, t=1.0):
 def standing(x, measured):
     p = np.zeros(12)
     p[0], p[2], p[7], p[11] = x, np.pi, np.pi, np.pi
-    return HumanPoses(p[None], np.array([measured]))
+    return HumanConfigurations(p[None], np.array([measured]))
 
 
 def test_system_stops_inside_runs_outside_and_grows_with_a_stale_measurement():
@@ -66,10 +66,10 @@ def test_system_stops_inside_runs_outside_and_grows_with_a_stale_measurement():
 def test_system_fails_safe():
     system, context = make_system()
     assert step(system, context, standing(4.0, 0.95)) == 1.0
-    assert step(system, context, HumanPoses.invalid()) == 0.0
+    assert step(system, context, HumanConfigurations.invalid()) == 0.0
     assert step(system, context, standing(4.0, 0.95)) == 1.0
     assert step(system, context, standing(4.0, 1.5)) == 0.0  # a measurement from the future
-    assert step(system, context, HumanPoses()) == 1.0  # an empty cell
+    assert step(system, context, HumanConfigurations()) == 1.0  # an empty cell
     unconnected, fresh = make_system()
     fresh.SetDiscreteState(unconnected.EvalUniquePeriodicDiscreteUpdate(fresh))
     assert unconnected.GetOutputPort("speed_scaling").Eval(fresh)[0] == 0.0

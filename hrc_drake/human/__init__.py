@@ -15,7 +15,7 @@ from hrc_drake.human.occupancy import (
     predict_occupancy_slices_batch,
 )
 from hrc_drake.human.polytope import Occupancy, Polytope
-from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanPoses
+from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanConfigurations
 
 __all__ = [
     "BASE_MODELS",
@@ -29,7 +29,7 @@ __all__ = [
     "BodyDimensions",
     "HumanLimits",
     "HumanModel",
-    "HumanPoses",
+    "HumanConfigurations",
     "Occupancy",
     "Polytope",
     "SweepSettings",

@@ -9,7 +9,7 @@ CONFIGURATION_SIZE = 12
 
 
 @dataclass(frozen=True)
-class HumanPoses:
+class HumanConfigurations:
     """The latest measured configuration of every tracked human.
 
     ``times[i]`` is when human ``i`` was measured (diagram clock, s); the
@@ -40,23 +40,25 @@ class HumanPoses:
         times = np.asarray(self.times, dtype=float)
         if configurations.ndim != 2 or configurations.shape[1] != CONFIGURATION_SIZE:
             raise ValueError(
-                f"HumanPoses.configurations must have shape (k, {CONFIGURATION_SIZE}), "
+                f"HumanConfigurations.configurations must have shape (k, {CONFIGURATION_SIZE}), "
                 f"got {configurations.shape}"
             )
         if times.shape != (configurations.shape[0],):
             raise ValueError(
-                f"HumanPoses.times must have shape ({configurations.shape[0]},), got {times.shape}"
+                f"HumanConfigurations.times must have shape ({configurations.shape[0]},), "
+                f"got {times.shape}"
             )
         ids = tuple(self.ids) if self.ids else tuple(range(configurations.shape[0]))
         if len(ids) != configurations.shape[0]:
-            raise ValueError("HumanPoses.ids must name every configuration")
+            raise ValueError("HumanConfigurations.ids must name every configuration")
         count = configurations.shape[0]
         bodies = tuple(self.bodies) if self.bodies else (None,) * count
         if len(bodies) != count:
-            raise ValueError("HumanPoses.bodies must give a body (or None) for every configuration")
+            raise ValueError(
+                "HumanConfigurations.bodies must give a body (or None) for every configuration")
         margins = np.zeros(count) if self.margins is None else np.asarray(self.margins, float)
         if margins.shape != (count,) or not np.all(np.isfinite(margins)) or np.any(margins < 0):
-            raise ValueError(f"HumanPoses.margins must be ({count},) finite values >= 0")
+            raise ValueError(f"HumanConfigurations.margins must be ({count},) finite values >= 0")
         object.__setattr__(self, "bodies", bodies)
         object.__setattr__(self, "margins", margins)
         object.__setattr__(self, "configurations", configurations)
@@ -68,6 +70,6 @@ class HumanPoses:
         return self
 
     @staticmethod
-    def invalid() -> "HumanPoses":
+    def invalid() -> "HumanConfigurations":
         """The fail-safe value: nothing is known, so nothing is safe."""
-        return HumanPoses(valid=False)
+        return HumanConfigurations(valid=False)

@@ -9,7 +9,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrc_drake.human.polytope import Occupancy
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.realtime import STEP_GATE, LatestSlot
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 
@@ -17,8 +17,8 @@ from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 class BackgroundOccupancyPredictor(LeafSystem):
     """``OccupancyPredictor``'s ports and contract, the prediction run in its own thread.
 
-    Every ``period`` the update hands the newest ``human_poses`` and the clock time ``r``
-    to a worker thread (a :class:`~hrc_drake.realtime.LatestSlot`: nothing waits) and
+    Every ``period`` the update hands the newest ``measured_configurations`` and the clock
+    time ``r`` to a worker thread (a :class:`~hrc_drake.realtime.LatestSlot`: nothing waits) and
     takes the newest prediction the worker has finished into state. The worker predicts
     as an ``OccupancyPredictor`` with period ``period + max_lag`` would at ``r``: each
     human's occupancy over ``stopping_time + (r - times[i]) + period + max_lag``, slice
@@ -49,7 +49,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
 
         name: BackgroundOccupancyPredictor
         input_ports:
-        - human_poses
+        - measured_configurations
         output_ports:
         - occupancy
         - horizon
@@ -74,7 +74,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
         #: s per prediction, for the runner's summary (8 bytes a prediction)
         self.compute_times = array("d")
         self._poses = self.DeclareAbstractInputPort(
-            "human_poses", AbstractValue.Make(HumanPoses())
+            "measured_configurations", AbstractValue.Make(HumanConfigurations())
         )
         self._occupancy = self.DeclareAbstractState(AbstractValue.Make(Occupancy.invalid()))
         self._horizon = self.DeclareDiscreteState(1)
@@ -87,7 +87,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
         self._thread = threading.Thread(target=self._work, name="occupancy", daemon=True)
         self._thread.start()
 
-    def predict(self, poses: HumanPoses, now: float) -> Occupancy:
+    def predict(self, poses: HumanConfigurations, now: float) -> Occupancy:
         """What the worker predicts for ``poses`` requested at clock time ``now``, computed
         in the calling thread (``OccupancyPredictor.predict``; no state changed)."""
         return self._predictor.predict(poses, now)
@@ -112,11 +112,11 @@ class BackgroundOccupancyPredictor(LeafSystem):
             self.compute_times.append(time.perf_counter() - begin)
             self._results.put((occupancy, now))
 
-    def _poses_now(self, context) -> HumanPoses:
+    def _poses_now(self, context) -> HumanConfigurations:
         try:
             return self._poses.Eval(context)
         except Exception:  # noqa: BLE001 - e.g. an unconnected input: fail safe
-            return HumanPoses.invalid()
+            return HumanConfigurations.invalid()
 
     def _store(self, state, occupancy: Occupancy) -> None:
         state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)

@@ -15,7 +15,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanPoses
+from hrc_drake.human.poses import CONFIGURATION_SIZE, HumanConfigurations
 
 
 class PiecewiseLinearMotion:
@@ -59,7 +59,7 @@ class ScriptedHumanPoseSource(LeafSystem):
 
     A periodic discrete update at every multiple of ``sensor_period`` stores
     the configurations at ``t - latency`` and that time as the measurement
-    time; ``human_poses`` reads that state (as always in Drake, an update at
+    time; ``measured_configurations`` reads that state (as always in Drake, an update at
     ``t_k`` is seen just after ``t_k``; at ``t = 0`` the output already holds
     the sample for delivery time 0). ``true_configurations`` is the
     script at the context time (where the bodies really are, shape
@@ -69,7 +69,7 @@ class ScriptedHumanPoseSource(LeafSystem):
 
         name: ScriptedHumanPoseSource
         output_ports:
-        - human_poses
+        - measured_configurations
         - true_configurations
     """
 
@@ -95,8 +95,8 @@ class ScriptedHumanPoseSource(LeafSystem):
         self._state = self.DeclareDiscreteState(self._sample(0.0))
         self.DeclarePeriodicDiscreteUpdateEvent(sensor_period, 0.0, self._update)
         self.DeclareAbstractOutputPort(
-            "human_poses",
-            lambda: AbstractValue.Make(HumanPoses()),
+            "measured_configurations",
+            lambda: AbstractValue.Make(HumanConfigurations()),
             self._calc_poses,
             {self.xd_ticket()},
         )
@@ -122,7 +122,7 @@ class ScriptedHumanPoseSource(LeafSystem):
         state = context.get_discrete_state(self._state).get_value()
         configurations = state[: self._sample_size].reshape(-1, CONFIGURATION_SIZE)
         times = state[self._sample_size :]
-        output.set_value(HumanPoses(configurations, times, self._ids, True))
+        output.set_value(HumanConfigurations(configurations, times, self._ids, True))
 
     def _calc_true(self, context, output):
         t = context.get_time()

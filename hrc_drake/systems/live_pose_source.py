@@ -16,7 +16,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from hrc_drake.human.calibration import BodyCalibration, CalibratedBody
 from hrc_drake.human.fit import FitError, fit_keypoints
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.realtime import STEP_GATE, LatestSlot
 from hrc_drake.tracking.frames import HEARTBEAT_BODY, SkeletonFrame
 from hrc_drake.tracking.udp import ReceiverConfig, SkeletonReceiver
@@ -38,7 +38,7 @@ class LivePoseConfig:
     - ``min_confidence``: joints below this confidence are not fitted.
     - ``max_residual`` (m): a fit with a larger RMS keypoint error is
       implausible and rejected. Accepted fits grow the occupancy by their
-      largest keypoint error instead (``HumanPoses.margins``). The default
+      largest keypoint error instead (``HumanConfigurations.margins``). The default
       is measured (README, "Live skeleton input"): on the real recordings
       (``models/recordings/real``) the RMS of the 95th-percentile fallback
       body, before calibration, reached 0.23 m (a short-torsoed rig), of a
@@ -154,14 +154,14 @@ class LiveHumanPoseSource(LeafSystem):
     (exact when the diagram runs at wall-clock rate, as the runner does)
     minus the configured tracker latency.
 
-    Fail safe: ``human_poses`` is invalid before the first frame, when no
+    Fail safe: ``measured_configurations`` is invalid before the first frame, when no
     frame (heartbeats included) was received within ``timeout``, while a
     body seen within ``timeout`` has never been fitted (its frames fail the
     fit: a person is there but cannot be placed), and after any exception. A
     frame whose fit fails or exceeds ``max_residual`` is counted and not
     used; a known body then stays where it was last fitted, ageing. Each body
     is calibrated from its own frames (``LivePoseConfig.calibration_frames``)
-    and fitted with its calibrated model; ``human_poses`` carries its body
+    and fitted with its calibrated model; ``measured_configurations`` carries its body
     dimensions and its margin (the fit's largest keypoint error plus the
     calibration's uncertainty), by which the predictor grows its limbs.
 
@@ -183,7 +183,7 @@ class LiveHumanPoseSource(LeafSystem):
 
         name: LiveHumanPoseSource
         output_ports:
-        - human_poses
+        - measured_configurations
         - rejected_frames
         - fit_residual
     """
@@ -207,9 +207,9 @@ class LiveHumanPoseSource(LeafSystem):
         self._clock = clock
         self._period = float(period)
         self._tracks = self.DeclareAbstractState(AbstractValue.Make(_Tracks()))
-        self._poses = self.DeclareAbstractState(AbstractValue.Make(HumanPoses.invalid()))
+        self._poses = self.DeclareAbstractState(AbstractValue.Make(HumanConfigurations.invalid()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
-        self.DeclareStateOutputPort("human_poses", self._poses)
+        self.DeclareStateOutputPort("measured_configurations", self._poses)
         self.DeclareVectorOutputPort(
             "rejected_frames", BasicVector(1), self._calc_rejected, {self.all_state_ticket()}
         )
@@ -312,7 +312,7 @@ class LiveHumanPoseSource(LeafSystem):
         unplaced = {body: t for body, t in unplaced.items() if now - t <= config.timeout}
         return _Tracks(bodies, unplaced, alive, rejected, False)
 
-    def warm_up(self, frames) -> HumanPoses:
+    def warm_up(self, frames) -> HumanConfigurations:
         """The poses of one body seen in ``frames`` (keypoint dicts, name -> world position,
         in order: the first fitted cold, the next warm-started) through the same code as
         received frames, with no state changed: it compiles (or loads) the fit's kernels
@@ -357,14 +357,14 @@ class LiveHumanPoseSource(LeafSystem):
             )
         return calibration, calibrated, model
 
-    def poses(self, tracks: _Tracks, now: float) -> HumanPoses:
+    def poses(self, tracks: _Tracks, now: float) -> HumanConfigurations:
         """The poses to output from ``tracks`` at diagram time ``now`` (fail safe)."""
         if tracks.faulted or now - tracks.alive > self._config.timeout or tracks.unplaced:
-            return HumanPoses.invalid()
+            return HumanConfigurations.invalid()
         ids = tuple(sorted(tracks.bodies))
         if not ids:
-            return HumanPoses()
-        return HumanPoses(
+            return HumanConfigurations()
+        return HumanConfigurations(
             configurations=np.array([tracks.bodies[i].configuration for i in ids]),
             times=np.array([tracks.bodies[i].time for i in ids]),
             ids=ids,
@@ -390,7 +390,7 @@ class LiveHumanPoseSource(LeafSystem):
             tracks = _Tracks(
                 tracks.bodies, tracks.unplaced, tracks.alive, tracks.fit_rejected, True
             )
-            poses = HumanPoses.invalid()
+            poses = HumanConfigurations.invalid()
         state.get_mutable_abstract_state(int(self._tracks)).set_value(tracks)
         state.get_mutable_abstract_state(int(self._poses)).set_value(poses)
 

@@ -13,7 +13,7 @@ from hrc_drake.human.occupancy import (
     predict_occupancy_slices,
 )
 from hrc_drake.human.polytope import Occupancy, OccupancySlice
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 
 
 class OccupancyPredictor(LeafSystem):
@@ -26,8 +26,8 @@ class OccupancyPredictor(LeafSystem):
     computed in a periodic unrestricted update (and at initialization) and
     held in state; ``occupancy`` reads it, ``horizon`` is the longest horizon
     used (0 with no humans). Each human is predicted with its own body
-    (``HumanPoses.bodies``, ``model``'s when None) grown by its margin
-    (``HumanPoses.margins``, rounded up to 1 cm), the models built once and
+    (``HumanConfigurations.bodies``, ``model``'s when None) grown by its margin
+    (``HumanConfigurations.margins``, rounded up to 1 cm), the models built once and
     cached. With ``slices = K`` the occupancy is also resolved in time
     (``Occupancy.slices``): slice k, k = 1..K, holds everything each human can reach by
     the absolute time ``t + (stopping_time + period) * k / K``, predicted from its
@@ -40,7 +40,7 @@ class OccupancyPredictor(LeafSystem):
 
         name: OccupancyPredictor
         input_ports:
-        - human_poses
+        - measured_configurations
         output_ports:
         - occupancy
         - horizon
@@ -83,7 +83,7 @@ class OccupancyPredictor(LeafSystem):
         self._models = ModelCache(model)
         self._future_tolerance = float(future_tolerance)
         self._poses = self.DeclareAbstractInputPort(
-            "human_poses", AbstractValue.Make(HumanPoses())
+            "measured_configurations", AbstractValue.Make(HumanConfigurations())
         )
         self._occupancy = self.DeclareAbstractState(AbstractValue.Make(Occupancy.invalid()))
         self._horizon = self.DeclareDiscreteState(1)
@@ -94,10 +94,10 @@ class OccupancyPredictor(LeafSystem):
             "horizon", BasicVector(1), self._calc_horizon, {self.xd_ticket()}
         )
 
-    def predict(self, poses: HumanPoses, now: float) -> Occupancy:
+    def predict(self, poses: HumanConfigurations, now: float) -> Occupancy:
         """The occupancy for ``poses`` at clock time ``now`` (fail safe: see the class)."""
         try:
-            if not isinstance(poses, HumanPoses) or not poses.valid:
+            if not isinstance(poses, HumanConfigurations) or not poses.valid:
                 return Occupancy.invalid()
             times = np.asarray(poses.times, dtype=float)
             if not (np.isfinite(now) and np.all(np.isfinite(times))):
@@ -127,7 +127,7 @@ class OccupancyPredictor(LeafSystem):
         try:
             poses = self._poses.Eval(context)
         except Exception:  # noqa: BLE001 - e.g. an unconnected input: fail safe
-            poses = HumanPoses.invalid()
+            poses = HumanConfigurations.invalid()
         occupancy = self.predict(poses, context.get_time())
         state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)
         state.get_mutable_discrete_state(self._horizon).SetFromVector([occupancy.horizon])

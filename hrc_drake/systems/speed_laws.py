@@ -8,8 +8,9 @@ Diagram's source of that name.
 
 - ``occupancy``: ``SpeedScaling``, the certified speed scaling on the predicted occupancy
   (inputs ``occupancy``, ``q``, ``v_nominal``, ``tau``, ``controller_state``);
-- ``ssm``: ``SsmSpeedScaling``, ISO/TS 15066 5.5.4 (``human_poses``, ``q``, ``v_nominal``);
-- ``zone``: ``ZoneSpeedScaling``, a stop zone of ISO 13855 radius (``human_poses``);
+- ``ssm``: ``SsmSpeedScaling``, ISO/TS 15066 5.5.4 (``measured_configurations``, ``q``,
+  ``v_nominal``);
+- ``zone``: ``ZoneSpeedScaling``, a stop zone of ISO 13855 radius (``measured_configurations``);
 - ``none``: ``FullSpeed``, delta 1 always (no inputs); comparisons only.
 """
 

@@ -17,7 +17,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.robot.braking import BrakingConfig
 from hrc_drake.safety.config import SafetyConfig
 from hrc_drake.safety.ssm import ssm_speed_scaling
@@ -27,7 +27,7 @@ DELTA, MIN_DISTANCE, BINDING_SEGMENT = range(3)
 
 
 class HumanKeypoints:
-    """The keypoints (k, 3) of every human in a ``HumanPoses`` and each one's measurement
+    """The keypoints (k, 3) of every human in a ``HumanConfigurations`` and each one's measurement
     time (k,), computed once per new measurement (the poses change at the sensor rate, the
     law runs at the control rate)."""
 
@@ -36,7 +36,7 @@ class HumanKeypoints:
         self._key: bytes | None = None
         self._value = (np.zeros((0, 3)), np.zeros(0))
 
-    def __call__(self, poses: HumanPoses) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, poses: HumanConfigurations) -> tuple[np.ndarray, np.ndarray]:
         key = poses.configurations.tobytes() + poses.times.tobytes()
         if key != self._key:
             points = [np.array(list(self._model.keypoints(p).values()))
@@ -71,7 +71,7 @@ class SsmSpeedScaling(LeafSystem):
 
         name: SsmSpeedScaling
         input_ports:
-        - human_poses
+        - measured_configurations
         - q
         - v_nominal
         output_ports:
@@ -96,7 +96,8 @@ class SsmSpeedScaling(LeafSystem):
         self._future_tolerance = float(future_tolerance)
         self._keypoints = HumanKeypoints(model)
         size = int(getattr(segment_kinematics, "num_positions", 6))
-        self.DeclareAbstractInputPort("human_poses", AbstractValue.Make(HumanPoses()))
+        self.DeclareAbstractInputPort("measured_configurations",
+                                      AbstractValue.Make(HumanConfigurations()))
         self.DeclareVectorInputPort("q", size)
         self.DeclareVectorInputPort("v_nominal", size)
         self._state = self.DeclareDiscreteState(np.array([0.0, 0.0, -1.0]))
@@ -121,7 +122,7 @@ class SsmSpeedScaling(LeafSystem):
         if not all(port.HasValue(context) for port in ports):
             return 0.0, 0.0, -1
         poses = ports[0].Eval(context)
-        if not isinstance(poses, HumanPoses) or not poses.valid:
+        if not isinstance(poses, HumanConfigurations) or not poses.valid:
             return 0.0, 0.0, -1
         now = context.get_time()
         if np.any(poses.times > now + self._future_tolerance):

@@ -11,7 +11,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.safety.zone import zone_speed_scaling
 from hrc_drake.systems.ssm_speed_scaling import HumanKeypoints
 
@@ -35,7 +35,7 @@ class ZoneSpeedScaling(LeafSystem):
 
         name: ZoneSpeedScaling
         input_ports:
-        - human_poses
+        - measured_configurations
         output_ports:
         - speed_scaling
         - min_distance
@@ -55,7 +55,8 @@ class ZoneSpeedScaling(LeafSystem):
         self._covered_age = float(covered_age)
         self._future_tolerance = float(future_tolerance)
         self._keypoints = HumanKeypoints(model)
-        self.DeclareAbstractInputPort("human_poses", AbstractValue.Make(HumanPoses()))
+        self.DeclareAbstractInputPort("measured_configurations",
+                                      AbstractValue.Make(HumanConfigurations()))
         self._state = self.DeclareDiscreteState(np.array([0.0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         ticket = {self.xd_ticket()}
@@ -74,7 +75,7 @@ class ZoneSpeedScaling(LeafSystem):
         if not port.HasValue(context):
             return 0.0, 0.0
         poses = port.Eval(context)
-        if not isinstance(poses, HumanPoses) or not poses.valid:
+        if not isinstance(poses, HumanConfigurations) or not poses.valid:
             return 0.0, 0.0
         now = context.get_time()
         if np.any(poses.times > now + self._future_tolerance):
