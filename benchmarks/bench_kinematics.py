@@ -41,7 +41,7 @@ def main():
     path = make_path(load_path_config())
     source = TimeScaledTrajectorySource(path, 0.004)
     context = source.CreateDefaultContext()
-    port = source.GetInputPort("speed_scaling")
+    port = source.GetInputPort("applied_override")
     outputs = [source.GetOutputPort(n) for n in ("q", "v", "v_nominal", "tau")]
 
     def step(delta):

@@ -83,8 +83,8 @@ def build_demo(meshcat: Meshcat, path_file: Path | None, delta: float | None, du
         scaling = builder.AddSystem(TrajectorySource(scripted_profile(duration)))
     else:
         scaling = builder.AddSystem(ConstantVectorSource([delta]))
-    scaling.set_name("speed_scaling")
-    builder.Connect(scaling.get_output_port(), source.GetInputPort("speed_scaling"))
+    scaling.set_name("override")
+    builder.Connect(scaling.get_output_port(), source.GetInputPort("applied_override"))
 
     to_pose = builder.AddSystem(MultibodyPositionToGeometryPose(plant))
     builder.Connect(source.GetOutputPort("q"), to_pose.get_input_port())

@@ -207,7 +207,7 @@ def warm_up(handles: StationHandles) -> float:
     q = path.value(tau)[:, 0]
     inputs = {"occupancy": occupancy, "measured_configurations": poses, "q": q,
               "v_nominal": path.EvalDerivative(tau, 1)[:, 0], "tau": [tau]}
-    law = handles.speed_scaling
+    law = handles.speed_law
     scratch = law.CreateDefaultContext()
     for i in range(law.num_input_ports()):
         port = law.get_input_port(i)

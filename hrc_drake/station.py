@@ -7,11 +7,11 @@
     (or the speed law of scenario.safety.law, hrc_drake.systems.speed_laws: ssm and zone
      read measured_configurations, none reads nothing; the occupancy is predicted for every law, for
      the log and the replay)
-    SpeedScaling --speed_scaling (commanded)--> ControllerResponse
-    ControllerResponse --applied_speed_scaling--> TimeScaledTrajectorySource
+    SpeedScaling --commanded_override--> ControllerResponse
+    ControllerResponse --applied_override--> TimeScaledTrajectorySource
     TimeScaledTrajectorySource --q, v_nominal--> SpeedScaling
     TimeScaledTrajectorySource --q--> MultibodyPositionToGeometryPose --> SceneGraph
-    speed_scaling (commanded) --> Irc5Output   (when irc5.enabled, or given in hardware)
+    commanded_override --> Irc5Output   (when irc5.enabled, or given in hardware)
     Irc5Output --tau_sync, tau_sync_is_new--> TimeScaledTrajectorySource
     everything --> RunLogger
 
@@ -51,7 +51,7 @@ class Hardware:
 
     ``pose_source``: any system with an abstract ``measured_configurations`` output
     (``HumanConfigurations``), e.g. ``LiveHumanPoseSource``; it replaces the scripted
-    humans. ``irc5_output``: a system with a ``speed_scaling`` input and a
+    humans. ``irc5_output``: a system with a ``commanded_override`` input and a
     ``tau_sync`` / ``tau_sync_is_new`` outputs (``Irc5Output``); it replaces the one the
     scenario's ``irc5`` block would create; either one's ``tau_sync`` drives the
     trajectory source. Either may be ``None`` to keep the simulated part. ``background_perception``:
@@ -109,7 +109,7 @@ class StationHandles:
     kinematics: SegmentKinematics
     pose_source: LeafSystem
     predictor: OccupancyPredictor
-    speed_scaling: LeafSystem
+    speed_law: LeafSystem
     response: ControllerResponse
     trajectory_source: TimeScaledTrajectorySource
     logger: RunLogger
@@ -187,7 +187,7 @@ def build_diagram(
     kinematics = SegmentKinematics(plant, segments, scenario.safety.margin)
     # The speed law of scenario.safety.law; every law has SpeedScaling's outputs.
     scaling = builder.AddNamedSystem(
-        "speed_scaling", make_speed_law(scenario, kinematics, model, path)
+        "speed_law", make_speed_law(scenario, kinematics, model, path)
     )
     response = builder.AddNamedSystem(
         "controller_response", ControllerResponse(scenario.braking, period)
@@ -201,9 +201,10 @@ def build_diagram(
         "tau": source.GetOutputPort("tau"),
         "controller_state": response.GetOutputPort("controller_state"),
     })
-    builder.Connect(scaling.GetOutputPort("speed_scaling"), response.GetInputPort("speed_scaling"))
+    command = scaling.GetOutputPort("commanded_override")
+    builder.Connect(command, response.GetInputPort("commanded_override"))
     builder.Connect(
-        response.GetOutputPort("applied_speed_scaling"), source.GetInputPort("speed_scaling")
+        response.GetOutputPort("applied_override"), source.GetInputPort("applied_override")
     )
 
     irc5_output = hardware.irc5_output
@@ -211,9 +212,7 @@ def build_diagram(
         irc5_output = make_irc5_output(scenario, path)
     if irc5_output is not None:
         builder.AddNamedSystem("irc5_output", irc5_output)
-        builder.Connect(
-            scaling.GetOutputPort("speed_scaling"), irc5_output.GetInputPort("speed_scaling")
-        )
+        builder.Connect(command, irc5_output.GetInputPort("commanded_override"))
         # The controller's reported progress keeps the PC's tau on the robot's, in a
         # simulation with a (simulated) IRC5 as in a cell.
         for name in ("tau_sync", "tau_sync_is_new"):
@@ -236,10 +235,10 @@ def build_diagram(
             snapshot_period=1.0 / scenario.replay_rate,
         ),
     )
-    builder.Connect(scaling.GetOutputPort("speed_scaling"), logger.GetInputPort("speed_scaling"))
+    builder.Connect(command, logger.GetInputPort("commanded_override"))
     builder.Connect(
-        response.GetOutputPort("applied_speed_scaling"),
-        logger.GetInputPort("applied_speed_scaling"),
+        response.GetOutputPort("applied_override"),
+        logger.GetInputPort("applied_override"),
     )
     for name in ("min_distance", "binding"):
         builder.Connect(scaling.GetOutputPort(name), logger.GetInputPort(name))
@@ -277,7 +276,7 @@ def build_diagram(
         kinematics=kinematics,
         pose_source=pose_source,
         predictor=predictor,
-        speed_scaling=scaling,
+        speed_law=scaling,
         response=response,
         trajectory_source=source,
         logger=logger,

@@ -21,8 +21,8 @@ def step_system(system, context, command):
 
 def test_ports_and_delay_steps():
     system = ControllerResponse(BrakingConfig(latency=0.1), PERIOD)
-    assert system.get_input_port(0).get_name() == "speed_scaling"
-    assert system.get_output_port(0).get_name() == "applied_speed_scaling"
+    assert system.get_input_port(0).get_name() == "commanded_override"
+    assert system.get_output_port(0).get_name() == "applied_override"
     assert system.delay_steps == 25
 
 

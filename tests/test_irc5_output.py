@@ -37,7 +37,7 @@ def run_realtime(system: Irc5Output, delta: float, duration: float):
 def test_ports_and_initial_outputs():
     path = cyclic_path()
     system = make_output(50321, path)
-    assert system.get_input_port().get_name() == "speed_scaling"
+    assert system.get_input_port().get_name() == "commanded_override"
     context = system.CreateDefaultContext()
     link = system.GetOutputPort("link_state").Eval(context)
     assert link[0] == 0.0 and np.isinf(link[1])
@@ -146,7 +146,7 @@ def test_trajectory_source_follows_the_controller_not_its_own_delta():
         sent = builder.AddSystem(ConstantVectorSource([0.3]))
         own = builder.AddSystem(ConstantVectorSource([1.0]))
         builder.Connect(sent.get_output_port(), output.get_input_port())
-        builder.Connect(own.get_output_port(), source.GetInputPort("speed_scaling"))
+        builder.Connect(own.get_output_port(), source.GetInputPort("applied_override"))
         for name in ("tau_sync", "tau_sync_is_new"):
             builder.Connect(output.GetOutputPort(name), source.GetInputPort(name))
         diagram = builder.Build()

@@ -136,7 +136,7 @@ def test_streamed_log_equals_the_kept_one(tmp_path):
         occupancy = Occupancy((Polytope("forearm_left", np.eye(3), human=0),), 0.6)
         for k, binding in enumerate([[1, 0, 2], [3, 1, -1], [-1, -1, -1]]):
             context.SetTime(0.1 * k)
-            values = {"speed_scaling": [0.5], "applied_speed_scaling": [0.25],
+            values = {"commanded_override": [0.5], "applied_override": [0.25],
                       "min_distance": [0.7], "binding": binding,
                       "q": [0.1, 0.2, 0.3 * k, 0.0, 1.0, 0.0], "v": [1.0, 0, 0, 0, 0, 0],
                       "tau": [1.5 + k], "cycles": [2.0], "occupancy": occupancy,

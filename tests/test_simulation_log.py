@@ -23,8 +23,8 @@ def make_logger(kinematics):
 def fix_inputs(logger, context, t, binding, occupancy):
     context.SetTime(t)
     values = {
-        "speed_scaling": [0.5],
-        "applied_speed_scaling": [0.25],
+        "commanded_override": [0.5],
+        "applied_override": [0.25],
         "min_distance": [0.7],
         "binding": binding,
         "q": [0.1, 0.2, 0.3, 0.0, 1.0, 0.0],

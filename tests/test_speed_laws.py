@@ -23,7 +23,7 @@ from hrc_drake.systems.speed_scaling import SpeedScaling
 from hrc_drake.systems.ssm_speed_scaling import SsmSpeedScaling
 from hrc_drake.systems.zone_speed_scaling import ZoneSpeedScaling
 
-OUTPUTS = ["speed_scaling", "min_distance", "binding"]
+OUTPUTS = ["commanded_override", "min_distance", "binding"]
 INPUTS = {
     "occupancy": ["occupancy", "q", "v_nominal", "tau", "controller_state"],
     "ssm": ["measured_configurations", "q", "v_nominal"],
@@ -95,7 +95,7 @@ def test_build_diagram_wires_every_law_and_the_robot_moves(scenario, law):
 def test_full_speed_outputs():
     system = FullSpeed()
     context = system.CreateDefaultContext()
-    assert system.GetOutputPort("speed_scaling").Eval(context)[0] == 1.0
+    assert system.GetOutputPort("commanded_override").Eval(context)[0] == 1.0
     assert system.GetOutputPort("min_distance").Eval(context)[0] == math.inf
     assert list(system.GetOutputPort("binding").Eval(context)) == [-1.0, -1.0, -1.0]
 
@@ -112,7 +112,7 @@ def ssm_step(system, context, poses, t=1.0, q=None, v=None):
     system.GetInputPort("q").FixValue(context, np.zeros(6) if q is None else q)
     system.GetInputPort("v_nominal").FixValue(context, np.full(6, 0.5) if v is None else v)
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-    return (system.GetOutputPort("speed_scaling").Eval(context)[0],
+    return (system.GetOutputPort("commanded_override").Eval(context)[0],
             system.GetOutputPort("min_distance").Eval(context)[0],
             list(system.GetOutputPort("binding").Eval(context)))
 
@@ -150,7 +150,7 @@ def test_ssm_system_fails_safe(kinematics):
     unconnected = make_ssm(kinematics)
     unconnected[1].SetDiscreteState(unconnected[0].EvalUniquePeriodicDiscreteUpdate(
         unconnected[1]))
-    assert unconnected[0].GetOutputPort("speed_scaling").Eval(unconnected[1])[0] == 0.0
+    assert unconnected[0].GetOutputPort("commanded_override").Eval(unconnected[1])[0] == 0.0
 
 
 def test_run_refuses_the_none_law(tmp_path):

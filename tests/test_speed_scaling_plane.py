@@ -50,7 +50,7 @@ def fix(context, polytopes=(), applied=1.0, command=None, slices=6, tau=TAU, val
 
 def step(context):
     context.SetDiscreteState(SYSTEM.EvalUniquePeriodicDiscreteUpdate(context))
-    return (SYSTEM.GetOutputPort("speed_scaling").Eval(context)[0],
+    return (SYSTEM.GetOutputPort("commanded_override").Eval(context)[0],
             SYSTEM.GetOutputPort("min_distance").Eval(context)[0],
             tuple(SYSTEM.GetOutputPort("binding").Eval(context)))
 
@@ -60,7 +60,7 @@ def test_ports_and_initial_state():
         "occupancy", "q", "v_nominal", "tau", "controller_state"]
     assert SYSTEM.GetInputPort("controller_state").size() == 1 + PENDING
     context = SYSTEM.CreateDefaultContext()
-    assert SYSTEM.GetOutputPort("speed_scaling").Eval(context)[0] == 0.0  # starts stopped
+    assert SYSTEM.GetOutputPort("commanded_override").Eval(context)[0] == 0.0  # starts stopped
 
 
 def test_an_empty_cell_rises_from_rest_at_the_rise_rate_and_runs_at_one():

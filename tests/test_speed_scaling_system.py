@@ -63,7 +63,7 @@ def step(system, context):
 
 
 def outputs(system, context):
-    return (system.GetOutputPort("speed_scaling").Eval(context)[0],
+    return (system.GetOutputPort("commanded_override").Eval(context)[0],
             system.GetOutputPort("min_distance").Eval(context)[0],
             tuple(system.GetOutputPort("binding").Eval(context)))
 
@@ -73,7 +73,7 @@ def test_ports_and_initial_state():
     assert [system.get_input_port(i).get_name() for i in range(5)] == \
         ["occupancy", "q", "v_nominal", "tau", "controller_state"]
     assert [system.get_output_port(i).get_name() for i in range(3)] == \
-        ["speed_scaling", "min_distance", "binding"]
+        ["commanded_override", "min_distance", "binding"]
     assert outputs(system, context) == (0.0, 0.0, (-1.0, -1.0, -1.0))  # starts stopped
 
 
@@ -181,7 +181,7 @@ def test_runs_in_a_simulator():
     simulator = Simulator(system)
     fix(system, simulator.get_mutable_context(), [box(0.6, 0.9)])
     simulator.AdvanceTo(0.1)  # rising at 2 /s from the initial stop
-    output = system.GetOutputPort("speed_scaling")
+    output = system.GetOutputPort("commanded_override")
     assert output.Eval(simulator.get_context())[0] == pytest.approx(0.2, abs=1e-9)
     simulator.AdvanceTo(0.5)  # up to the LP's value
     assert output.Eval(simulator.get_context())[0] == pytest.approx(

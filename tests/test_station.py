@@ -21,7 +21,7 @@ def test_simulation_diagram_has_every_system(scenario):
     for name in (
         "pose_source",
         "occupancy_predictor",
-        "speed_scaling",
+        "speed_law",
         "controller_response",
         "trajectory_source",
         "robot_pose",
@@ -36,9 +36,9 @@ def test_simulation_diagram_has_every_system(scenario):
         (sink.get_name(), sink.get_input_port(i).get_name()):
             (source.get_name(), source.get_output_port(o).get_name())
         for (sink, i), (source, o) in diagram.connection_map().items()}
-    assert connections[("speed_scaling", "controller_state")] == (
+    assert connections[("speed_law", "controller_state")] == (
         "controller_response", "controller_state")
-    assert connections[("speed_scaling", "tau")] == ("trajectory_source", "tau")
+    assert connections[("speed_law", "tau")] == ("trajectory_source", "tau")
 
 
 @pytest.mark.parametrize("law", ["occupancy", "ssm", "zone"])
@@ -80,7 +80,7 @@ class RecordingLink(LeafSystem):
 
     def __init__(self, period):
         super().__init__()
-        self.DeclareVectorInputPort("speed_scaling", 1)
+        self.DeclareVectorInputPort("commanded_override", 1)
         self.DeclareVectorOutputPort("tau_sync", 1, lambda context, output: output.SetFromVector(
             [2.0]))
         self.DeclareAbstractOutputPort(

@@ -14,7 +14,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from pydrake.trajectories import PiecewisePolynomial
 
 from hrc_drake.robot.path import load_path_config, make_path
-from hrc_drake.systems.trajectory_source import TimeScaledTrajectorySource, clamp_speed_scaling
+from hrc_drake.systems.trajectory_source import TimeScaledTrajectorySource, clamp_override
 
 PERIOD = 0.01
 
@@ -27,7 +27,7 @@ def path():
 def make(path, delta, **kwargs):
     source = TimeScaledTrajectorySource(path, PERIOD, **kwargs)
     context = source.CreateDefaultContext()
-    source.GetInputPort("speed_scaling").FixValue(context, [delta])
+    source.GetInputPort("applied_override").FixValue(context, [delta])
     return source, context
 
 
@@ -44,7 +44,7 @@ def out(source, context, name):
 def test_ports_and_initial_outputs(path):
     source, context = make(path, 1.0, initial_tau=2.2)
     assert [source.get_input_port(i).get_name() for i in range(3)] == [
-        "speed_scaling", "tau_sync", "tau_sync_is_new"]
+        "applied_override", "tau_sync", "tau_sync_is_new"]
     np.testing.assert_allclose(out(source, context, "tau"), [2.2])
     np.testing.assert_allclose(out(source, context, "q"), path.value(2.2).ravel())
     np.testing.assert_allclose(
@@ -78,7 +78,7 @@ def test_delta_half_halves_the_speed(path):
     np.testing.assert_allclose(out(half, half_context, "tau"), [1.2])
     np.testing.assert_allclose(out(half, half_context, "q"), out(full, full_context, "q"))
     np.testing.assert_allclose(out(half, half_context, "v"), 0.5 * out(full, full_context, "v"))
-    np.testing.assert_allclose(out(half, half_context, "speed_scaling_applied"), [0.5])
+    np.testing.assert_allclose(out(half, half_context, "played_override"), [0.5])
 
 
 @pytest.mark.parametrize(
@@ -88,18 +88,18 @@ def test_out_of_range_is_clamped_and_reported(path, value, applied, caplog):
     source, context = make(path, value, initial_tau=1.0)
     with caplog.at_level(logging.WARNING):
         step(source, context, 3)
-    np.testing.assert_allclose(out(source, context, "speed_scaling_applied"), [applied])
-    np.testing.assert_allclose(out(source, context, "speed_scaling_clamped"), [1.0])
+    np.testing.assert_allclose(out(source, context, "played_override"), [applied])
+    np.testing.assert_allclose(out(source, context, "override_clamped"), [1.0])
     np.testing.assert_allclose(out(source, context, "tau"), [1.0 + 3 * applied * PERIOD])
-    warnings = [r for r in caplog.records if "speed_scaling" in r.getMessage()]
+    warnings = [r for r in caplog.records if "applied_override" in r.getMessage()]
     assert len(warnings) == 1  # logged once, not every period
 
 
 def test_in_range_is_not_reported(path):
     source, context = make(path, 0.7)
     step(source, context)
-    np.testing.assert_allclose(out(source, context, "speed_scaling_clamped"), [0.0])
-    assert clamp_speed_scaling(1.0) == (1.0, False) and clamp_speed_scaling(0.0) == (0.0, False)
+    np.testing.assert_allclose(out(source, context, "override_clamped"), [0.0])
+    assert clamp_override(1.0) == (1.0, False) and clamp_override(0.0) == (0.0, False)
 
 
 def test_cyclic_wraps_and_counts_cycles(path):
@@ -153,7 +153,7 @@ def test_simulator_advances_tau_by_delta_times_time(path):
     builder = DiagramBuilder()
     source = builder.AddSystem(TimeScaledTrajectorySource(path, PERIOD))
     scaling = builder.AddSystem(ConstantVectorSource([0.5]))
-    builder.Connect(scaling.get_output_port(), source.GetInputPort("speed_scaling"))
+    builder.Connect(scaling.get_output_port(), source.GetInputPort("applied_override"))
     logger = LogVectorOutput(source.GetOutputPort("tau"), builder, PERIOD)
     diagram = builder.Build()
     simulator = Simulator(diagram)
@@ -168,7 +168,7 @@ def test_simulator_advances_tau_by_delta_times_time(path):
 )
 def test_any_delta_history_stays_on_the_path(path, history):
     source, context = make(path, 0.0, initial_tau=7.0)  # near the end: histories wrap
-    port = source.GetInputPort("speed_scaling")
+    port = source.GetInputPort("applied_override")
     expected = 7.0
     for value in history:
         port.FixValue(context, [value])
@@ -179,7 +179,7 @@ def test_any_delta_history_stays_on_the_path(path, history):
         np.testing.assert_allclose(out(source, context, "q"), path.value(tau).ravel(), atol=1e-12)
         np.testing.assert_allclose(
             out(source, context, "v"),
-            path.derivative(1).value(tau).ravel() * out(source, context, "speed_scaling_applied"),
+            path.derivative(1).value(tau).ravel() * out(source, context, "played_override"),
             atol=1e-12,
         )
     cycles = out(source, context, "cycles")[0]

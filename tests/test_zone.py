@@ -45,7 +45,7 @@ def step(system, context, poses, t=1.0):
     context.SetTime(t)
     system.GetInputPort("measured_configurations").FixValue(context, poses)
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-    return system.GetOutputPort("speed_scaling").Eval(context)[0]
+    return system.GetOutputPort("commanded_override").Eval(context)[0]
 
 
 def standing(x, measured):
@@ -72,4 +72,4 @@ def test_system_fails_safe():
     assert step(system, context, HumanConfigurations()) == 1.0  # an empty cell
     unconnected, fresh = make_system()
     fresh.SetDiscreteState(unconnected.EvalUniquePeriodicDiscreteUpdate(fresh))
-    assert unconnected.GetOutputPort("speed_scaling").Eval(fresh)[0] == 0.0
+    assert unconnected.GetOutputPort("commanded_override").Eval(fresh)[0] == 0.0

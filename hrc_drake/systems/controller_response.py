@@ -27,9 +27,9 @@ class ControllerResponse(LeafSystem):
 
         name: ControllerResponse
         input_ports:
-        - speed_scaling
+        - commanded_override
         output_ports:
-        - applied_speed_scaling
+        - applied_override
         - controller_state
 
     ``controller_state`` is the whole state ``[applied, c_{k-n}, ..., c_{k-1}]``: what the
@@ -47,12 +47,12 @@ class ControllerResponse(LeafSystem):
         self._config = config
         self._period = period
         self.delay_steps = config.delay_steps(period)
-        self.DeclareVectorInputPort("speed_scaling", 1)
+        self.DeclareVectorInputPort("commanded_override", 1)
         state = np.full(1 + self.delay_steps, initial_applied)
         self._state = self.DeclareDiscreteState(state)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareVectorOutputPort(
-            "applied_speed_scaling", BasicVector(1), self._calc_applied, {self.xd_ticket()}
+            "applied_override", BasicVector(1), self._calc_applied, {self.xd_ticket()}
         )
         self.DeclareStateOutputPort("controller_state", self._state)
 

@@ -15,14 +15,14 @@ class FullSpeed(LeafSystem):
 
         name: FullSpeed
         output_ports:
-        - speed_scaling
+        - commanded_override
         - min_distance
         - binding
     """
 
     def __init__(self):
         super().__init__()
-        for name, value in (("speed_scaling", [1.0]), ("min_distance", [float("inf")]),
+        for name, value in (("commanded_override", [1.0]), ("min_distance", [float("inf")]),
                             ("binding", [-1.0, -1.0, -1.0])):
             self.DeclareVectorOutputPort(name, BasicVector(len(value)), _constant(value))
 

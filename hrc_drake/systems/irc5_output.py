@@ -38,14 +38,15 @@ class _Exchange:
 
 
 class Irc5Output(LeafSystem):
-    """Sends ``speed_scaling`` to the controller at ``period``; reports the link and the robot.
+    """Sends ``commanded_override`` to the controller at ``period``; reports the link and the
+    robot.
 
     The network I/O is a periodic publish event: it sends ``100 * delta`` (0 if not
     finite or outside [0, 1]) through a non-blocking
     :class:`~hrc_drake.irc5.client.Irc5Client`, which reconnects with backoff, reads the
     replies that have arrived and leaves a copy of the link's state in a slot. The
     periodic discrete update only copies what has arrived into state (and projects a new
-    reply's joints onto the path), and latches the ``speed_scaling`` input as the command
+    reply's joints onto the path), and latches the ``commanded_override`` input as the command
     the next exchange sends: the command computed in one period goes out in the next
     step, as the controller model (``ControllerResponse``) assumes. Run the diagram at
     wall-clock rate: the link, the controller and its watchdog live in real time, and an
@@ -75,7 +76,7 @@ class Irc5Output(LeafSystem):
 
         name: Irc5Output
         input_ports:
-        - speed_scaling
+        - commanded_override
         output_ports:
         - link_state
         - measured_q
@@ -107,7 +108,7 @@ class Irc5Output(LeafSystem):
         initial[_Q] = np.nan
         initial[_TAU] = path.start_time() if initial_tau is None else float(initial_tau)
         self._state = self.DeclareDiscreteState(BasicVector(initial))
-        self.DeclareVectorInputPort("speed_scaling", 1)
+        self.DeclareVectorInputPort("commanded_override", 1)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._exchange)
         ticket = {self.xd_ticket()}

@@ -72,8 +72,8 @@ class RunLogger(LeafSystem):
 
         name: RunLogger
         input_ports:
-        - speed_scaling
-        - applied_speed_scaling
+        - commanded_override
+        - applied_override
         - min_distance
         - binding
         - q
@@ -99,8 +99,8 @@ class RunLogger(LeafSystem):
         self._snapshot_period = snapshot_period
         n = kinematics.num_positions
         for name, size in (
-            ("speed_scaling", 1),
-            ("applied_speed_scaling", 1),
+            ("commanded_override", 1),
+            ("applied_override", 1),
             ("min_distance", 1),
             ("binding", 3),
             ("q", n),
@@ -165,8 +165,8 @@ class RunLogger(LeafSystem):
         row = np.array(
             [
                 t,
-                self._port("speed_scaling", context)[0],
-                self._port("applied_speed_scaling", context)[0],
+                self._port("commanded_override", context)[0],
+                self._port("applied_override", context)[0],
                 self._port("min_distance", context)[0],
                 tcp_speed,
                 tau,

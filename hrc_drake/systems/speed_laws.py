@@ -1,6 +1,6 @@
 """The speed law of a run, chosen by ``scenario.safety.law``: one factory, one wiring helper.
 
-Every law is a LeafSystem with the output ports of ``SpeedScaling`` (``speed_scaling``,
+Every law is a LeafSystem with the output ports of ``SpeedScaling`` (``commanded_override``,
 ``min_distance``, ``binding``), so ``build_diagram`` swaps one for another and everything
 downstream (controller model, trajectory source, IRC5 link, logger) stays the same. Their
 inputs differ; ``connect_speed_law`` connects each input the chosen system has from the

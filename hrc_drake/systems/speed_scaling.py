@@ -80,7 +80,7 @@ class SpeedScaling(LeafSystem):
         - tau
         - controller_state
         output_ports:
-        - speed_scaling
+        - commanded_override
         - min_distance
         - binding
     """
@@ -132,7 +132,7 @@ class SpeedScaling(LeafSystem):
         self._state = self.DeclareDiscreteState(np.array([0.0, 0.0, 1.0, -1.0, -1.0, -1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         ticket = {self.xd_ticket()}
-        self.DeclareVectorOutputPort("speed_scaling", BasicVector(1), self._output(DELTA),
+        self.DeclareVectorOutputPort("commanded_override", BasicVector(1), self._output(DELTA),
                                      ticket)
         self.DeclareVectorOutputPort("min_distance", BasicVector(1),
                                      self._output(MIN_DISTANCE), ticket)

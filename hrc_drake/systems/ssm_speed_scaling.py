@@ -75,7 +75,7 @@ class SsmSpeedScaling(LeafSystem):
         - q
         - v_nominal
         output_ports:
-        - speed_scaling
+        - commanded_override
         - min_distance
         - binding
     """
@@ -103,7 +103,8 @@ class SsmSpeedScaling(LeafSystem):
         self._state = self.DeclareDiscreteState(np.array([0.0, 0.0, -1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         ticket = {self.xd_ticket()}
-        self.DeclareVectorOutputPort("speed_scaling", BasicVector(1), self._output(DELTA), ticket)
+        self.DeclareVectorOutputPort("commanded_override", BasicVector(1), self._output(DELTA),
+                                     ticket)
         self.DeclareVectorOutputPort("min_distance", BasicVector(1), self._output(MIN_DISTANCE),
                                      ticket)
         self.DeclareVectorOutputPort("binding", BasicVector(3), self._calc_binding, ticket)

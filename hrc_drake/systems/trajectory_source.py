@@ -19,7 +19,7 @@ _log = logging.getLogger(__name__)
 _TAU, _CYCLES, _DELTA, _CLAMPED = range(4)
 
 
-def clamp_speed_scaling(value: float) -> tuple[float, bool]:
+def clamp_override(value: float) -> tuple[float, bool]:
     """``(delta, clamped)``: ``value`` limited to [0, 1]; anything not finite counts as 0."""
     value = float(value)
     if not math.isfinite(value):
@@ -35,7 +35,7 @@ class TimeScaledTrajectorySource(LeafSystem):
 
         name: TimeScaledTrajectorySource
         input_ports:
-        - speed_scaling
+        - applied_override
         - tau_sync (optional)
         - tau_sync_is_new (optional)
         output_ports:
@@ -44,8 +44,8 @@ class TimeScaledTrajectorySource(LeafSystem):
         - v_nominal
         - tau
         - cycles
-        - speed_scaling_applied
-        - speed_scaling_clamped
+        - played_override
+        - override_clamped
 
     Discrete state ``[tau, cycles, delta, clamped]``, updated every ``period``
     (the first update at t = 0, so tau = delta * t for a constant delta):
@@ -65,7 +65,7 @@ class TimeScaledTrajectorySource(LeafSystem):
     scaling can be computed from ``q`` and ``v_nominal`` and fed back:
     ``q = x(tau)``, ``v_nominal = x'(tau)`` (the direction of motion even when
     stopped), ``v = x'(tau) * delta`` with the ``delta`` applied over the last
-    period (the one that brought tau here), ``speed_scaling_applied = delta``.
+    period (the one that brought tau here), ``played_override = delta``.
     """
 
     def __init__(
@@ -95,7 +95,7 @@ class TimeScaledTrajectorySource(LeafSystem):
 
         tau, cycles = self._wrap(float(initial_tau), 0.0)
         self.DeclareDiscreteState(BasicVector([tau, cycles, 0.0, 0.0]))
-        self._speed_scaling = self.DeclareVectorInputPort("speed_scaling", 1)
+        self._override = self.DeclareVectorInputPort("applied_override", 1)
         self._tau_sync = self.DeclareVectorInputPort("tau_sync", 1)
         self._tau_sync_is_new = self.DeclareAbstractInputPort("tau_sync_is_new",
                                                               AbstractValue.Make(False))
@@ -106,8 +106,8 @@ class TimeScaledTrajectorySource(LeafSystem):
         for name, index in (
             ("tau", _TAU),
             ("cycles", _CYCLES),
-            ("speed_scaling_applied", _DELTA),
-            ("speed_scaling_clamped", _CLAMPED),
+            ("played_override", _DELTA),
+            ("override_clamped", _CLAMPED),
         ):
             self.DeclareVectorOutputPort(
                 name,
@@ -132,13 +132,13 @@ class TimeScaledTrajectorySource(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         state = context.get_discrete_state_vector().value()
-        delta, clamped = clamp_speed_scaling(self._speed_scaling.Eval(context)[0])
+        delta, clamped = clamp_override(self._override.Eval(context)[0])
         if clamped and not self._warned:
             self._warned = True
             _log.warning(
-                "speed_scaling input %r is outside [0, 1] or not finite; clamped to %g "
-                "(reported on the speed_scaling_clamped output; warned once)",
-                self._speed_scaling.Eval(context)[0],
+                "applied_override input %r is outside [0, 1] or not finite; clamped to %g "
+                "(reported on the override_clamped output; warned once)",
+                self._override.Eval(context)[0],
                 delta,
             )
         tau = state[_TAU] + delta * self._period

@@ -37,7 +37,7 @@ class ZoneSpeedScaling(LeafSystem):
         input_ports:
         - measured_configurations
         output_ports:
-        - speed_scaling
+        - commanded_override
         - min_distance
         - binding
     """
@@ -60,7 +60,7 @@ class ZoneSpeedScaling(LeafSystem):
         self._state = self.DeclareDiscreteState(np.array([0.0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         ticket = {self.xd_ticket()}
-        for index, name in enumerate(("speed_scaling", "min_distance")):
+        for index, name in enumerate(("commanded_override", "min_distance")):
             self.DeclareVectorOutputPort(name, BasicVector(1), self._output(index), ticket)
         self.DeclareVectorOutputPort("binding", BasicVector(3),
                                      lambda context, output: output.SetFromVector([-1.0] * 3))
