@@ -12,13 +12,13 @@
     TimeScaledTrajectorySource --q, v_nominal--> SpeedScaling
     TimeScaledTrajectorySource --q--> MultibodyPositionToGeometryPose --> SceneGraph
     commanded_override --> Irc5Output   (when irc5.enabled, or given in hardware)
-    Irc5Output --tau_sync, tau_sync_is_new--> TimeScaledTrajectorySource
+    Irc5Output --reported_tau, reported_tau_is_new--> TimeScaledTrajectorySource
     everything --> RunLogger
 
 In simulation the pose source plays the scenario's scripted humans and the
 controller model moves the robot. In a cell (``hardware``, used by the
 real-time runner) a live pose source replaces the script, the ``Irc5Output``
-sends the command to the real controller, and its ``tau_sync`` keeps the PC's
+sends the command to the real controller, and its ``reported_tau`` keeps the PC's
 copy of the path parameter on the robot's real progress (wired the same way when a
 simulation talks to a simulated IRC5, ``irc5.enabled``); the controller model
 stays in between as the PC's estimate of the override between replies.
@@ -52,8 +52,8 @@ class Hardware:
     ``pose_source``: any system with an abstract ``measured_configurations`` output
     (``HumanConfigurations``), e.g. ``LiveHumanPoseSource``; it replaces the scripted
     humans. ``irc5_output``: a system with a ``commanded_override`` input and a
-    ``tau_sync`` / ``tau_sync_is_new`` outputs (``Irc5Output``); it replaces the one the
-    scenario's ``irc5`` block would create; either one's ``tau_sync`` drives the
+    ``reported_tau`` / ``reported_tau_is_new`` outputs (``Irc5Output``); it replaces the one the
+    scenario's ``irc5`` block would create; either one's ``reported_tau`` drives the
     trajectory source. Either may be ``None`` to keep the simulated part. ``background_perception``:
     predict the occupancy in a worker thread (``BackgroundOccupancyPredictor``), for a
     diagram run at wall-clock rate.
@@ -215,7 +215,7 @@ def build_diagram(
         builder.Connect(command, irc5_output.GetInputPort("commanded_override"))
         # The controller's reported progress keeps the PC's tau on the robot's, in a
         # simulation with a (simulated) IRC5 as in a cell.
-        for name in ("tau_sync", "tau_sync_is_new"):
+        for name in ("reported_tau", "reported_tau_is_new"):
             builder.Connect(irc5_output.GetOutputPort(name), source.GetInputPort(name))
 
     # The robot for visualisation: the plant (no dynamics) posed from q.

@@ -42,8 +42,8 @@ def test_ports_and_initial_outputs():
     link = system.GetOutputPort("link_state").Eval(context)
     assert link[0] == 0.0 and np.isinf(link[1])
     assert np.all(np.isnan(system.GetOutputPort("measured_q").Eval(context)))
-    assert system.GetOutputPort("tau_sync_is_new").Eval(context) is False
-    np.testing.assert_array_equal(system.GetOutputPort("tau_sync").Eval(context), [0.0])
+    assert system.GetOutputPort("reported_tau_is_new").Eval(context) is False
+    np.testing.assert_array_equal(system.GetOutputPort("reported_tau").Eval(context), [0.0])
     system.close()
     with pytest.raises(ValueError, match="irc5.period"):
         make_output(50321, path, period=0.0)
@@ -65,11 +65,11 @@ def test_sends_delta_and_resynchronises_tau_from_the_reported_joints():
         assert status.applied_override == 0.0 and status.tau > 0.2
         link = system.GetOutputPort("link_state").Eval(context)
         measured_q = system.GetOutputPort("measured_q").Eval(context)
-        tau_sync = system.GetOutputPort("tau_sync").Eval(context)
+        reported_tau = system.GetOutputPort("reported_tau").Eval(context)
         assert link[2] == 0.0 and link[3] < 1e-3
         np.testing.assert_allclose(measured_q, status.q, atol=np.radians(0.006))
-        assert system.GetOutputPort("tau_sync_is_new").Eval(context) is True
-        assert tau_sync[0] == pytest.approx(status.tau, abs=1e-3)
+        assert system.GetOutputPort("reported_tau_is_new").Eval(context) is True
+        assert reported_tau[0] == pytest.approx(status.tau, abs=1e-3)
         system.close()
         assert wait_for(lambda: not sim.status().connected)
         assert sim.status().received_override == 0.0
@@ -126,7 +126,7 @@ def test_without_a_controller_the_link_reads_disconnected():
     _, context = run_realtime(system, 1.0, 0.2)
     link = system.GetOutputPort("link_state").Eval(context)
     assert link[0] == 0.0 and np.isinf(link[1])
-    assert system.GetOutputPort("tau_sync_is_new").Eval(context) is False
+    assert system.GetOutputPort("reported_tau_is_new").Eval(context) is False
     assert system.client.state.faults >= 1
     system.close()
 
@@ -147,7 +147,7 @@ def test_trajectory_source_follows_the_controller_not_its_own_delta():
         own = builder.AddSystem(ConstantVectorSource([1.0]))
         builder.Connect(sent.get_output_port(), output.get_input_port())
         builder.Connect(own.get_output_port(), source.GetInputPort("applied_override"))
-        for name in ("tau_sync", "tau_sync_is_new"):
+        for name in ("reported_tau", "reported_tau_is_new"):
             builder.Connect(output.GetOutputPort(name), source.GetInputPort(name))
         diagram = builder.Build()
         simulator = Simulator(diagram)

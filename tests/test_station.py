@@ -81,10 +81,10 @@ class RecordingLink(LeafSystem):
     def __init__(self, period):
         super().__init__()
         self.DeclareVectorInputPort("commanded_override", 1)
-        self.DeclareVectorOutputPort("tau_sync", 1, lambda context, output: output.SetFromVector(
-            [2.0]))
+        self.DeclareVectorOutputPort(
+            "reported_tau", 1, lambda context, output: output.SetFromVector([2.0]))
         self.DeclareAbstractOutputPort(
-            "tau_sync_is_new", lambda: AbstractValue.Make(False),
+            "reported_tau_is_new", lambda: AbstractValue.Make(False),
             lambda context, output: output.set_value(0.5 <= context.get_time() < 0.52))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._record)
         self.commands = []
@@ -140,7 +140,7 @@ def test_irc5_enabled_sends_delta_to_a_simulated_controller(scenario):
             (sink.get_name(), sink.get_input_port(i).get_name()):
                 (source.get_name(), source.get_output_port(o).get_name())
             for (sink, i), (source, o) in diagram.connection_map().items()}
-        for name in ("tau_sync", "tau_sync_is_new"):
+        for name in ("reported_tau", "reported_tau_is_new"):
             assert connections[("trajectory_source", name)] == ("irc5_output", name)
         simulator = Simulator(diagram)
         simulator.set_target_realtime_rate(1.0)  # the controller runs on the wall clock

@@ -44,7 +44,7 @@ def out(source, context, name):
 def test_ports_and_initial_outputs(path):
     source, context = make(path, 1.0, initial_tau=2.2)
     assert [source.get_input_port(i).get_name() for i in range(3)] == [
-        "applied_override", "tau_sync", "tau_sync_is_new"]
+        "applied_override", "reported_tau", "reported_tau_is_new"]
     np.testing.assert_allclose(out(source, context, "tau"), [2.2])
     np.testing.assert_allclose(out(source, context, "q"), path.value(2.2).ravel())
     np.testing.assert_allclose(
@@ -124,11 +124,11 @@ def test_non_cyclic_stops_at_the_end():
     np.testing.assert_allclose(out(source, context, "q"), [1.0])
 
 
-def test_tau_sync_resets_only_when_new(path):
+def test_reported_tau_resets_only_when_new(path):
     source, context = make(path, 1.0, initial_tau=1.0)
-    sync, is_new = source.GetInputPort("tau_sync"), source.GetInputPort("tau_sync_is_new")
+    sync, is_new = source.GetInputPort("reported_tau"), source.GetInputPort("reported_tau_is_new")
     sync.FixValue(context, [5.0])
-    step(source, context)  # tau_sync_is_new not connected: tau_sync alone is ignored
+    step(source, context)  # reported_tau_is_new not connected: reported_tau alone is ignored
     np.testing.assert_allclose(out(source, context, "tau"), [1.0 + PERIOD])
     is_new.FixValue(context, AbstractValue.Make(False))
     step(source, context)

@@ -53,13 +53,13 @@ class Irc5Output(LeafSystem):
     exchange's wall-clock time is mapped onto the diagram clock at the update (its age on
     ``time.monotonic``).
 
-    ``tau_sync_is_new`` (a bool) is True in the period after a new reply, and
-    ``tau_sync`` is then the reported joints projected onto ``path`` (searched near the
+    ``reported_tau_is_new`` (a bool) is True in the period after a new reply, and
+    ``reported_tau`` is then the reported joints projected onto ``path`` (searched near the
     previous projection first, near ``initial_tau`` for the first reply, default the path
     start: a path that comes back the way it went is ambiguous without a hint), carried
     forward at the reported override since the update, so a consumer stepping faster than
     ``period`` (``TimeScaledTrajectorySource``) follows the controller smoothly. Otherwise
-    ``tau_sync_is_new`` is False and ``tau_sync`` the last projection, also when the joints
+    ``reported_tau_is_new`` is False and ``reported_tau`` the last projection, also when the joints
     are farther than the projector's tolerance from the path (the robot is not on its
     programmed path: do not re-synchronise on it).
 
@@ -80,8 +80,8 @@ class Irc5Output(LeafSystem):
         output_ports:
         - link_state
         - measured_q
-        - tau_sync
-        - tau_sync_is_new
+        - reported_tau
+        - reported_tau_is_new
     """
 
     def __init__(
@@ -117,10 +117,10 @@ class Irc5Output(LeafSystem):
         )
         self.DeclareVectorOutputPort("measured_q", 6, self._copy(_Q), ticket)
         self.DeclareVectorOutputPort(
-            "tau_sync", 1, self._calc_tau_sync, {self.xd_ticket(), self.time_ticket()}
+            "reported_tau", 1, self._calc_reported_tau, {self.xd_ticket(), self.time_ticket()}
         )
         self.DeclareAbstractOutputPort(
-            "tau_sync_is_new", lambda: AbstractValue.Make(False),
+            "reported_tau_is_new", lambda: AbstractValue.Make(False),
             lambda context, output: output.set_value(bool(
                 context.get_discrete_state(self._state).GetAtIndex(_NEW_REPLY) > 0.5)),
             {self.xd_ticket()})
@@ -145,7 +145,7 @@ class Irc5Output(LeafSystem):
 
         return calc
 
-    def _calc_tau_sync(self, context, output) -> None:
+    def _calc_reported_tau(self, context, output) -> None:
         """The projected tau, carried forward at the reported override since the update."""
         x = context.get_discrete_state(self._state).value()
         tau = x[_TAU]

@@ -36,8 +36,8 @@ class TimeScaledTrajectorySource(LeafSystem):
         name: TimeScaledTrajectorySource
         input_ports:
         - applied_override
-        - tau_sync (optional)
-        - tau_sync_is_new (optional)
+        - reported_tau (optional)
+        - reported_tau_is_new (optional)
         output_ports:
         - q
         - v
@@ -56,10 +56,10 @@ class TimeScaledTrajectorySource(LeafSystem):
     cycles, so the unwrapped progress is ``cycles * period_of_path + tau``. A
     non-cyclic path stops at its end.
 
-    ``tau_sync`` (a tau) and ``tau_sync_is_new`` (a bool; both optional, used only when
-    both are connected): while ``tau_sync_is_new`` is True the update sets tau to
-    ``tau_sync`` (wrapped) instead of advancing it, e.g. to follow the progress a real
-    controller reports (``Irc5Output``). A non-finite ``tau_sync`` holds tau where it is.
+    ``reported_tau`` (a tau) and ``reported_tau_is_new`` (a bool; both optional, used only when
+    both are connected): while ``reported_tau_is_new`` is True the update sets tau to
+    ``reported_tau`` (wrapped) instead of advancing it, e.g. to follow the progress a real
+    controller reports (``Irc5Output``). A non-finite ``reported_tau`` holds tau where it is.
 
     Every output depends on the state only (no direct feedthrough), so the speed
     scaling can be computed from ``q`` and ``v_nominal`` and fed back:
@@ -96,8 +96,8 @@ class TimeScaledTrajectorySource(LeafSystem):
         tau, cycles = self._wrap(float(initial_tau), 0.0)
         self.DeclareDiscreteState(BasicVector([tau, cycles, 0.0, 0.0]))
         self._override = self.DeclareVectorInputPort("applied_override", 1)
-        self._tau_sync = self.DeclareVectorInputPort("tau_sync", 1)
-        self._tau_sync_is_new = self.DeclareAbstractInputPort("tau_sync_is_new",
+        self._reported_tau = self.DeclareVectorInputPort("reported_tau", 1)
+        self._reported_tau_is_new = self.DeclareAbstractInputPort("reported_tau_is_new",
                                                               AbstractValue.Make(False))
         from_state = {self.xd_ticket()}
         self.DeclareVectorOutputPort("q", size, self._calc_q, from_state)
@@ -142,9 +142,9 @@ class TimeScaledTrajectorySource(LeafSystem):
                 delta,
             )
         tau = state[_TAU] + delta * self._period
-        if (self._tau_sync.HasValue(context) and self._tau_sync_is_new.HasValue(context)
-                and self._tau_sync_is_new.Eval(context) is True):
-            synced = self._tau_sync.Eval(context)[0]
+        if (self._reported_tau.HasValue(context) and self._reported_tau_is_new.HasValue(context)
+                and self._reported_tau_is_new.Eval(context) is True):
+            synced = self._reported_tau.Eval(context)[0]
             if math.isfinite(synced):
                 tau = synced
             else:
