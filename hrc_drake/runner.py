@@ -182,14 +182,15 @@ def warm_up(handles: StationHandles) -> float:
     """Run the compiled kernels of the run once, before its first real-time step; seconds.
 
     numba compiles a kernel at its first call (about 30 s in all on a fresh checkout) or
-    loads it from its cache (a few seconds): in the real-time loop that would be spent in
-    the first control steps and in the perception threads (poses timing out, the override
-    0). So a representative worker (``warm_worker``) goes through what a frame goes
-    through: the pose source's fit (``warm_frames``: cold, warm-started, with an outlier;
-    if it has ``warm_up``), the
-    occupancy predictor, and one update of the speed law on a scratch context at the
-    path's start with that occupancy; then the logger's TCP Jacobian. Nothing the
-    Diagram's Context holds is changed.
+    loads it from its cache: in the real-time loop that would be spent in the first
+    control steps and in the perception threads (poses timing out, the override 0). So a
+    representative worker (``warm_worker``) goes through what a frame goes through: the
+    pose source's fit (``warm_frames``: cold, warm-started, with an outlier; if the source
+    has ``warm_up``), the occupancy predictor, and one update of the speed law on a
+    scratch context at the path's start with that occupancy; then the logger's TCP
+    Jacobian. Nothing the Diagram's Context holds is changed. Measured on the loopback
+    cell, after the constructors' own warm-ups: 0.06-0.09 s with numba's cache, 3.8-7.4 s
+    on an empty one.
     """
     begin = time.perf_counter()
     scenario, path = handles.scenario, handles.path

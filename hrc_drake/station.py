@@ -5,8 +5,8 @@
 
     pose source --measured_configurations--> OccupancyPredictor --occupancy--> SpeedScaling
     (or the speed law of scenario.safety.law, hrc_drake.systems.speed_laws: ssm and zone
-     read measured_configurations, none reads nothing; the occupancy is predicted for every law, for
-     the log and the replay)
+     read measured_configurations, none reads nothing; the occupancy is predicted for
+     every law, for the log and the replay)
     SpeedScaling --commanded_override--> ControllerResponse
     ControllerResponse --applied_override--> TimeScaledTrajectorySource
     TimeScaledTrajectorySource --q, v_nominal--> SpeedScaling
@@ -51,12 +51,12 @@ class Hardware:
 
     ``pose_source``: any system with an abstract ``measured_configurations`` output
     (``HumanConfigurations``), e.g. ``LiveHumanPoseSource``; it replaces the scripted
-    humans. ``irc5_output``: a system with a ``commanded_override`` input and a
-    ``reported_tau`` / ``reported_tau_is_new`` outputs (``Irc5Output``); it replaces the one the
-    scenario's ``irc5`` block would create; either one's ``reported_tau`` drives the
-    trajectory source. Either may be ``None`` to keep the simulated part. ``background_perception``:
-    predict the occupancy in a worker thread (``BackgroundOccupancyPredictor``), for a
-    diagram run at wall-clock rate.
+    humans. ``irc5_output``: a system with a ``commanded_override`` input and
+    ``reported_tau`` and ``reported_tau_is_new`` outputs (``Irc5Output``); it replaces the
+    one the scenario's ``irc5`` block would create; either one's ``reported_tau`` drives
+    the trajectory source. Either may be ``None`` to keep the simulated part.
+    ``background_perception``: predict the occupancy in a worker thread
+    (``BackgroundOccupancyPredictor``), for a diagram run at wall-clock rate.
     """
 
     pose_source: LeafSystem | None = None
