@@ -21,7 +21,7 @@ from hrc_drake.human.base_motion import (
 from hrc_drake.human.limits import project_arm_deg
 from hrc_drake.human.motion import MotionSegment, admissible_motion
 from hrc_drake.human.occupancy import SweepSettings, predict_occupancy_slices
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.human.sweep import displacement_bound, motion_walk_caps
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 
@@ -238,20 +238,20 @@ def test_motion_aware_config_rejects_limits_below_the_real_motion_figures():
 
 
 def test_poses_carry_the_velocity_unknown_by_default():
-    poses = HumanPoses(np.zeros((2, 12)), np.zeros(2))
+    poses = HumanConfigurations(np.zeros((2, 12)), np.zeros(2))
     assert poses.base_velocities.shape == (2, 2) and np.all(np.isinf(poses.base_velocity_errors))
     with pytest.raises(ValueError, match="base_velocity_errors"):
-        HumanPoses(np.zeros((1, 12)), np.zeros(1), base_velocity_errors=[np.nan])
+        HumanConfigurations(np.zeros((1, 12)), np.zeros(1), base_velocity_errors=[np.nan])
     with pytest.raises(ValueError, match="base_velocities"):
-        HumanPoses(np.zeros((1, 12)), np.zeros(1), base_velocities=[[np.inf, 0.0]])
+        HumanConfigurations(np.zeros((1, 12)), np.zeros(1), base_velocities=[[np.inf, 0.0]])
 
 
 def test_the_predictor_uses_a_measured_velocity_only_when_enabled():
     p = np.zeros((1, 12))
     p[0, [7, 11]] = np.pi
-    measured = HumanPoses(p, np.zeros(1), base_velocities=[[0.0, 0.0]],
+    measured = HumanConfigurations(p, np.zeros(1), base_velocities=[[0.0, 0.0]],
                           base_velocity_errors=[0.1])
-    unknown = HumanPoses(p, np.zeros(1))
+    unknown = HumanConfigurations(p, np.zeros(1))
 
     def volume(predictor, poses):
         occupancy = predictor.predict(poses, 0.0)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from hrc_drake.human import HumanModel, HumanPoses, Occupancy
+from hrc_drake.human import HumanConfigurations, HumanModel, Occupancy
 from hrc_drake.human.polytope import Polytope
 from hrc_drake.realtime import STEP_GATE, LatestSlot, StepGate, collect_garbage, pin_threads
 from hrc_drake.robot.irb140 import make_irb140_plant
@@ -79,7 +79,7 @@ def test_background_prediction_matches_a_synchronous_one_with_the_lag_added():
     lag = 2 * PERIOD
     system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD, max_lag=lag)
     reference = OccupancyPredictor(MODEL, TS, PERIOD + lag)
-    poses = HumanPoses(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     system.get_input_port(0).FixValue(context, poses)
@@ -105,7 +105,7 @@ def test_background_prediction_matches_a_synchronous_one_with_the_lag_added():
 
 def test_a_worker_that_falls_behind_stops_the_robot():
     system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD)
-    poses = HumanPoses(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     system.get_input_port(0).FixValue(context, poses)
@@ -136,7 +136,7 @@ def test_streamed_log_equals_the_kept_one(tmp_path):
         occupancy = Occupancy((Polytope("forearm_left", np.eye(3), human=0),), 0.6)
         for k, binding in enumerate([[1, 0, 2], [3, 1, -1], [-1, -1, -1]]):
             context.SetTime(0.1 * k)
-            values = {"speed_scaling": [0.5], "applied_speed_scaling": [0.25],
+            values = {"commanded_override": [0.5], "applied_override": [0.25],
                       "min_distance": [0.7], "binding": binding,
                       "q": [0.1, 0.2, 0.3 * k, 0.0, 1.0, 0.0], "v": [1.0, 0, 0, 0, 0, 0],
                       "tau": [1.5 + k], "cycles": [2.0], "occupancy": occupancy,
@@ -144,9 +144,10 @@ def test_streamed_log_equals_the_kept_one(tmp_path):
             for name, value in values.items():
                 logger.GetInputPort(name).FixValue(context, value)
             logger.ForcedPublish(context)
-        logs.append(logger.log())
+        logs.append(logger.log(context))
         if stream:
-            assert logger._rows == [] and logger.snapshots == []  # nothing kept in memory
+            assert logger.snapshots(context) == []  # nothing kept in memory
+            assert logger._memory_of(context).rows == []
             logger.close_stream()
     kept, streamed = logs
     for name in ("time", "tau", "tcp_speed", "binding_slice", "q", "human_configurations"):
@@ -177,12 +178,13 @@ def test_background_pose_source_fits_off_the_step_and_times_out_when_frames_stop
     simulator = Simulator(source)
     context = simulator.get_mutable_context()
     keypoints = MODEL.keypoints(neutral(1.5))
+    source.warm_up([keypoints])  # the fit's kernels loaded (run alone, the first fit is slow)
     try:
         for k in range(1, 16):
             receiver.lines.append(encode_frame(time.time(), 3, keypoints))
             time.sleep(period)
             simulator.AdvanceTo(k * period)
-        poses = source.GetOutputPort("human_poses").Eval(context)
+        poses = source.GetOutputPort("measured_configurations").Eval(context)
         assert poses.valid and poses.ids == (3,)
         assert poses.times[0] <= context.get_time()  # on the diagram clock, not ahead
         np.testing.assert_allclose(poses.configurations[0][:2], [1.5, 0.0], atol=0.02)
@@ -190,14 +192,14 @@ def test_background_pose_source_fits_off_the_step_and_times_out_when_frames_stop
         for k in range(16, 30):  # no more frames: stale after the timeout (0.25 s)
             time.sleep(period)
             simulator.AdvanceTo(k * period)
-        assert not source.GetOutputPort("human_poses").Eval(context).valid
+        assert not source.GetOutputPort("measured_configurations").Eval(context).valid
     finally:
         source.close()
 
 
 def test_a_late_prediction_is_kept_for_the_certificate_when_asked():
     system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD, keep_late=True)
-    poses = HumanPoses(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
     simulator = Simulator(system)
     context = simulator.get_mutable_context()
     system.get_input_port(0).FixValue(context, poses)

@@ -9,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 
 from hrc_drake import runner
 from hrc_drake.human.model import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.robot.braking import BrakingConfig
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
@@ -23,11 +23,11 @@ from hrc_drake.systems.speed_scaling import SpeedScaling
 from hrc_drake.systems.ssm_speed_scaling import SsmSpeedScaling
 from hrc_drake.systems.zone_speed_scaling import ZoneSpeedScaling
 
-OUTPUTS = ["speed_scaling", "min_distance", "binding"]
+OUTPUTS = ["commanded_override", "min_distance", "binding"]
 INPUTS = {
     "occupancy": ["occupancy", "q", "v_nominal", "tau", "controller_state"],
-    "ssm": ["human_poses", "q", "v_nominal"],
-    "zone": ["human_poses"],
+    "ssm": ["measured_configurations", "q", "v_nominal"],
+    "zone": ["measured_configurations"],
     "none": [],
 }
 CLASSES = {"occupancy": SpeedScaling, "ssm": SsmSpeedScaling, "zone": ZoneSpeedScaling,
@@ -86,7 +86,7 @@ def test_build_diagram_wires_every_law_and_the_robot_moves(scenario, law):
     simulator = Simulator(diagram)
     simulator.Initialize()
     simulator.AdvanceTo(2.0)
-    log = handles.logger.log()
+    log = handles.logger.log(simulator.get_context())
     # The worker waits at the door (6 m): every law lets the robot run.
     assert log["delta_commanded"][-1] == 1.0
     assert log["tau"][-1] > 0.5
@@ -95,7 +95,7 @@ def test_build_diagram_wires_every_law_and_the_robot_moves(scenario, law):
 def test_full_speed_outputs():
     system = FullSpeed()
     context = system.CreateDefaultContext()
-    assert system.GetOutputPort("speed_scaling").Eval(context)[0] == 1.0
+    assert system.GetOutputPort("commanded_override").Eval(context)[0] == 1.0
     assert system.GetOutputPort("min_distance").Eval(context)[0] == math.inf
     assert list(system.GetOutputPort("binding").Eval(context)) == [-1.0, -1.0, -1.0]
 
@@ -108,11 +108,11 @@ def make_ssm(kinematics):
 
 def ssm_step(system, context, poses, t=1.0, q=None, v=None):
     context.SetTime(t)
-    system.GetInputPort("human_poses").FixValue(context, poses)
+    system.GetInputPort("measured_configurations").FixValue(context, poses)
     system.GetInputPort("q").FixValue(context, np.zeros(6) if q is None else q)
     system.GetInputPort("v_nominal").FixValue(context, np.full(6, 0.5) if v is None else v)
     context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-    return (system.GetOutputPort("speed_scaling").Eval(context)[0],
+    return (system.GetOutputPort("commanded_override").Eval(context)[0],
             system.GetOutputPort("min_distance").Eval(context)[0],
             list(system.GetOutputPort("binding").Eval(context)))
 
@@ -120,7 +120,7 @@ def ssm_step(system, context, poses, t=1.0, q=None, v=None):
 def standing(x, measured):
     p = np.zeros(12)
     p[0], p[2], p[7], p[11] = x, np.pi, np.pi, np.pi
-    return HumanPoses(p[None], np.array([measured]))
+    return HumanConfigurations(p[None], np.array([measured]))
 
 
 def test_ssm_system_is_the_maths_on_the_models_keypoints(kinematics):
@@ -143,24 +143,24 @@ def test_ssm_system_is_the_maths_on_the_models_keypoints(kinematics):
 def test_ssm_system_fails_safe(kinematics):
     system, context = make_ssm(kinematics)
     assert ssm_step(system, context, standing(6.0, 0.95))[0] == 1.0
-    assert ssm_step(system, context, HumanPoses.invalid())[0] == 0.0
+    assert ssm_step(system, context, HumanConfigurations.invalid())[0] == 0.0
     assert ssm_step(system, context, standing(6.0, 1.5))[0] == 0.0  # from the future
     assert ssm_step(system, context, standing(6.0, 0.95), q=np.full(6, np.nan))[0] == 0.0
-    assert ssm_step(system, context, HumanPoses())[0] == 1.0  # nobody in the cell
+    assert ssm_step(system, context, HumanConfigurations())[0] == 1.0  # nobody in the cell
     unconnected = make_ssm(kinematics)
     unconnected[1].SetDiscreteState(unconnected[0].EvalUniquePeriodicDiscreteUpdate(
         unconnected[1]))
-    assert unconnected[0].GetOutputPort("speed_scaling").Eval(unconnected[1])[0] == 0.0
+    assert unconnected[0].GetOutputPort("commanded_override").Eval(unconnected[1])[0] == 0.0
 
 
 def test_run_refuses_the_none_law(tmp_path):
     scenario_text = load_scenario_text().replace("safety: {}", "safety: {law: none}")
     (tmp_path / "cell.yaml").write_text(scenario_text)
-    (tmp_path / "deploy.yaml").write_text("scenario: cell.yaml\n")
+    (tmp_path / "deploy.yaml").write_text("based_on: cell.yaml\nhardware: {}\n")
     with pytest.raises(ValueError, match="hrc-drake run` refuses it"):
         runner.load_deployment(tmp_path / "deploy.yaml")
     (tmp_path / "cell.yaml").write_text(scenario_text.replace("law: none", "law: ssm"))
-    _, scenario = runner.load_deployment(tmp_path / "deploy.yaml")
+    scenario = runner.load_deployment(tmp_path / "deploy.yaml")
     assert scenario.safety.law == "ssm"
 
 

@@ -3,9 +3,9 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.scenario import load_scenario
 from hrc_drake.station import Hardware, build_diagram
 
@@ -21,7 +21,7 @@ def test_simulation_diagram_has_every_system(scenario):
     for name in (
         "pose_source",
         "occupancy_predictor",
-        "speed_scaling",
+        "speed_law",
         "controller_response",
         "trajectory_source",
         "robot_pose",
@@ -36,9 +36,31 @@ def test_simulation_diagram_has_every_system(scenario):
         (sink.get_name(), sink.get_input_port(i).get_name()):
             (source.get_name(), source.get_output_port(o).get_name())
         for (sink, i), (source, o) in diagram.connection_map().items()}
-    assert connections[("speed_scaling", "controller_state")] == (
+    assert connections[("speed_law", "controller_state")] == (
         "controller_response", "controller_state")
-    assert connections[("speed_scaling", "tau")] == ("trajectory_source", "tau")
+    assert connections[("speed_law", "tau")] == ("trajectory_source", "tau")
+
+
+@pytest.mark.parametrize("law", ["occupancy", "ssm", "zone"])
+def test_one_robot_plant_per_diagram(scenario, law, monkeypatch):
+    """The SceneGraph's plant is the only IRB 140 built: the speed law, the logger and the
+    zone's base axis read it."""
+    import copy
+
+    import hrc_drake.robot.irb140
+    import hrc_drake.station
+
+    loaded = []
+    for module in (hrc_drake.robot.irb140, hrc_drake.station):
+        original = module.add_irb140
+        monkeypatch.setattr(module, "add_irb140",
+                            lambda plant, *a, f=original: loaded.append(plant) or f(plant, *a))
+    chosen = copy.deepcopy(scenario)
+    chosen.safety.law = law
+    _, handles = build_diagram(chosen)
+    assert loaded == [handles.plant]
+    assert handles.kinematics.plant is handles.plant
+    assert handles.logger.kinematics is handles.kinematics
 
 
 class EmptyCell(LeafSystem):
@@ -47,9 +69,9 @@ class EmptyCell(LeafSystem):
     def __init__(self):
         super().__init__()
         self.DeclareAbstractOutputPort(
-            "human_poses",
-            lambda: AbstractValue.Make(HumanPoses()),
-            lambda context, output: output.set_value(HumanPoses()),
+            "measured_configurations",
+            lambda: AbstractValue.Make(HumanConfigurations()),
+            lambda context, output: output.set_value(HumanConfigurations()),
         )
 
 
@@ -58,17 +80,17 @@ class RecordingLink(LeafSystem):
 
     def __init__(self, period):
         super().__init__()
-        self.DeclareVectorInputPort("speed_scaling", 1)
-        self.DeclareVectorOutputPort("tau_sync", 2, self._sync)
+        self.DeclareVectorInputPort("commanded_override", 1)
+        self.DeclareVectorOutputPort(
+            "reported_tau", 1, lambda context, output: output.SetFromVector([2.0]))
+        self.DeclareAbstractOutputPort(
+            "reported_tau_is_new", lambda: AbstractValue.Make(False),
+            lambda context, output: output.set_value(0.5 <= context.get_time() < 0.52))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._record)
         self.commands = []
 
     def _record(self, context):
         self.commands.append(self.get_input_port(0).Eval(context)[0])
-
-    def _sync(self, context, output: BasicVector):
-        t = context.get_time()
-        output.SetFromVector([1.0, 2.0] if 0.5 <= t < 0.52 else [0.0, 0.0])
 
 
 def test_hardware_replaces_the_simulated_parts(scenario):
@@ -85,7 +107,7 @@ def test_hardware_replaces_the_simulated_parts(scenario):
     context = handles.trajectory_source.GetMyContextFromRoot(simulator.get_context())
     tau = handles.trajectory_source.GetOutputPort("tau").Eval(context)[0]
     assert tau > 2.0  # re-synchronised to 2 s at t = 0.5, then advanced
-    assert handles.logger.log()["human_configurations"].shape[1] == 0
+    assert handles.logger.log(simulator.get_context())["human_configurations"].shape[1] == 0
 
 
 def test_meshcat_gets_robot_humans_and_cell(scenario):
@@ -97,7 +119,7 @@ def test_meshcat_gets_robot_humans_and_cell(scenario):
     assert meshcat.HasPath("hrc/humans/0/thorax")
     assert meshcat.HasPath("hrc/occupancy")
     assert handles.visualizer is not None
-    assert np.isfinite(handles.logger.log()["tcp_speed"]).all()
+    assert np.isfinite(handles.logger.log(simulator.get_context())["tcp_speed"]).all()
 
 
 def test_irc5_enabled_sends_delta_to_a_simulated_controller(scenario):
@@ -113,6 +135,13 @@ def test_irc5_enabled_sends_delta_to_a_simulated_controller(scenario):
         enabled.irc5.port = controller.port
         diagram, handles = build_diagram(enabled)
         assert handles.irc5_output is not None
+        # The controller's progress drives the PC's tau, as in a cell (wired the same way).
+        connections = {
+            (sink.get_name(), sink.get_input_port(i).get_name()):
+                (source.get_name(), source.get_output_port(o).get_name())
+            for (sink, i), (source, o) in diagram.connection_map().items()}
+        for name in ("reported_tau", "reported_tau_is_new"):
+            assert connections[("trajectory_source", name)] == ("irc5_output", name)
         simulator = Simulator(diagram)
         simulator.set_target_realtime_rate(1.0)  # the controller runs on the wall clock
         simulator.AdvanceTo(1.5)

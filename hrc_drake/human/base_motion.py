@@ -52,7 +52,7 @@ class MotionAwareConfig:
     """Motion-aware prediction of the base (module docstring).
 
     - ``enabled``: cap the base's walk by the measured velocity where a pose
-      source measures it (``HumanPoses.base_velocity_errors`` finite); off by
+      source measures it (``HumanConfigurations.base_velocity_errors`` finite); off by
       default (measured: README, "Motion-aware prediction").
     - ``acceleration_limit`` (m/s^2): the base's horizontal acceleration, at least
       :data:`PELVIS_ACCELERATION_MAX` (12, beyond-the-paper.md item 6).

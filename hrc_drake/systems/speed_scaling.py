@@ -12,14 +12,15 @@ cell's static obstacles):
 
 Then the optional rise-rate limit, the hysteresis and (with ``safety.slow_down_time``)
 the planned slow-down apply, and the outcome is kept in discrete state. The polytopes are
-stacked once per occupancy update, not once per step.
+stacked once per occupancy update, not once per step (a cache entry on the occupancy
+input).
 """
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from hrc_drake.human.polytope import Occupancy
 from hrc_drake.robot.braking import BrakingConfig
@@ -80,7 +81,7 @@ class SpeedScaling(LeafSystem):
         - tau
         - controller_state
         output_ports:
-        - speed_scaling
+        - commanded_override
         - min_distance
         - binding
     """
@@ -100,8 +101,6 @@ class SpeedScaling(LeafSystem):
         for i, obstacle in enumerate(self._static):
             if not np.all(np.isfinite(as_vertices(obstacle, f"static_obstacles[{i}]"))):
                 raise ValueError(f"static_obstacles[{i}] has non-finite vertices")
-        self._prepared_for: tuple | None = None
-        self._prepared = None
         self._plane = config.rows == "plane"
         pending = 0
         if self._plane:
@@ -122,7 +121,13 @@ class SpeedScaling(LeafSystem):
         segment_polytope_distance(np.zeros(3), np.ones(3), np.full((1, 3), 2.0))
         size = int(getattr(segment_kinematics, "num_positions", 6))
 
-        self.DeclareAbstractInputPort("occupancy", AbstractValue.Make(Occupancy.invalid()))
+        occupancy = self.DeclareAbstractInputPort("occupancy",
+                                                  AbstractValue.Make(Occupancy.invalid()))
+        # The polytopes stacked for the solver: recomputed only when the occupancy changes.
+        self._prepared = self.DeclareCacheEntry(
+            "prepared obstacles", ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                                                calc=self._calc_prepared),
+            {occupancy.ticket()})
         self.DeclareVectorInputPort("q", size)
         self.DeclareVectorInputPort("v_nominal", size)
         self.DeclareVectorInputPort("tau", 1)
@@ -130,7 +135,7 @@ class SpeedScaling(LeafSystem):
         self._state = self.DeclareDiscreteState(np.array([0.0, 0.0, 1.0, -1.0, -1.0, -1.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
         ticket = {self.xd_ticket()}
-        self.DeclareVectorOutputPort("speed_scaling", BasicVector(1), self._output(DELTA),
+        self.DeclareVectorOutputPort("commanded_override", BasicVector(1), self._output(DELTA),
                                      ticket)
         self.DeclareVectorOutputPort("min_distance", BasicVector(1),
                                      self._output(MIN_DISTANCE), ticket)
@@ -149,22 +154,22 @@ class SpeedScaling(LeafSystem):
         state = context.get_discrete_state(self._state).get_value()
         output.SetFromVector(state[[BINDING_SEGMENT, BINDING_POLYTOPE, BINDING_SLICE]])
 
-    def _obstacles(self, occupancy: Occupancy):
-        """The polytopes stacked for the solver, rebuilt only when the occupancy changes."""
-        key = occupancy.slices if self._plane else occupancy.polytopes
-        if self._prepared is None or self._prepared_for is not key:
-            if self._plane:
-                slices = occupancy.slices or (
-                    ((float("inf"), occupancy.polytopes),) if occupancy.polytopes else ())
-                pairs = [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices]
-                # The whole stopping horizon's slice (plan slices may follow it).
-                whole = next((k for k, (_, polytopes) in enumerate(pairs)
-                              if polytopes is occupancy.polytopes), -1)
-                self._prepared = SlicedObstacles(pairs, self._static, whole)
-            else:
-                self._prepared = PreparedObstacles(tuple(key) + self._static)
-            self._prepared_for = key
-        return self._prepared
+    def _calc_prepared(self, context, value) -> None:
+        """The cache entry: the occupancy's polytopes and the cell's stacked for the solver
+        (None for an invalid occupancy, which `_scaling` refuses before reading this)."""
+        occupancy = self.get_input_port(0).Eval(context)
+        if not isinstance(occupancy, Occupancy) or not occupancy.valid:
+            value.set_value(None)
+        elif self._plane:
+            slices = occupancy.slices or (
+                ((float("inf"), occupancy.polytopes),) if occupancy.polytopes else ())
+            pairs = [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices]
+            # The whole stopping horizon's slice (plan slices may follow it).
+            whole = next((k for k, (_, polytopes) in enumerate(pairs)
+                          if polytopes is occupancy.polytopes), -1)
+            value.set_value(SlicedObstacles(pairs, self._static, whole))
+        else:
+            value.set_value(PreparedObstacles(tuple(occupancy.polytopes) + self._static))
 
     def _scaling(self, context, previous_delta: float, stopped: bool) -> ScalingResult:
         ports = [self.get_input_port(i) for i in range(5 if self._plane else 3)]
@@ -181,7 +186,7 @@ class SpeedScaling(LeafSystem):
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v_nominal))):
             return ScalingResult.failed("non-finite q or v_nominal")
         r_a, r_b, J_a, J_b = self._kinematics.evaluate(q)
-        obstacles = self._obstacles(occupancy)
+        obstacles = self._prepared.Eval(context)
         if not self._plane:
             upper = rise_limit(previous_delta, self._config.max_rise_rate, self._period)
             return self._solver.solve(r_a, r_b, J_a, J_b, self._clearance, v_nominal,
