@@ -177,3 +177,14 @@ def test_the_station_predicts_the_plan_slices_the_scenario_asks_for():
     assert times[-1] == pytest.approx(whole + 0.6 - scenario.braking.stop_time, abs=1e-9)
     scaling = handles.speed_law.GetMyContextFromRoot(simulator.get_context())
     assert handles.speed_law.GetOutputPort("commanded_override").Eval(scaling)[0] > 0.0
+
+
+def test_the_shipped_slow_down_variant_is_the_case_study_with_a_plan():
+    from hrc_drake.paths import model_file
+
+    variant = load_scenario(model_file("scenarios/case_study_slow_down.yaml"))
+    case_study = load_scenario()
+    assert variant.safety.slow_down_time == 0.6
+    variant.safety.slow_down_time = 0.0
+    variant.name, variant.based_on = case_study.name, case_study.based_on
+    assert variant == case_study  # nothing else differs

@@ -1,0 +1,8 @@
+# The case study with a planned slow-down (README, "Planned slow-down"): every slow-down is
+# also planned as a descent to rest over 0.6 s, so an approaching worker sees the robot
+# yield for about a second before it stops, for some of the cycle.
+# Run it with `hrc-drake simulate models/scenarios/case_study_slow_down.yaml`.
+based_on: case_study.yaml
+name: case_study_slow_down
+safety:
+  slow_down_time: 0.6
