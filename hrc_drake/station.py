@@ -3,22 +3,24 @@
 ``build_diagram(scenario, meshcat=None, hardware=None)`` wires (cf.
 ``MakeHardwareStation`` in R. Tedrake's *manipulation* package)::
 
-    pose source --human_poses--> OccupancyPredictor --occupancy--> SpeedScaling
+    pose source --measured_configurations--> OccupancyPredictor --occupancy--> SpeedScaling
     (or the speed law of scenario.safety.law, hrc_drake.systems.speed_laws: ssm and zone
-     read human_poses, none reads nothing; the occupancy is predicted for every law, for
-     the log and the replay)
-    SpeedScaling --speed_scaling (commanded)--> ControllerResponse
-    ControllerResponse --applied_speed_scaling--> TimeScaledTrajectorySource
+     read measured_configurations, none reads nothing; the occupancy is predicted for
+     every law, for the log and the replay)
+    SpeedScaling --commanded_override--> ControllerResponse
+    ControllerResponse --applied_override--> TimeScaledTrajectorySource
     TimeScaledTrajectorySource --q, v_nominal--> SpeedScaling
     TimeScaledTrajectorySource --q--> MultibodyPositionToGeometryPose --> SceneGraph
-    speed_scaling (commanded) --> Irc5Output   (when irc5.enabled, or given in hardware)
+    commanded_override --> Irc5Output   (when irc5.enabled, or given in hardware)
+    Irc5Output --reported_tau, reported_tau_is_new--> TimeScaledTrajectorySource
     everything --> RunLogger
 
 In simulation the pose source plays the scenario's scripted humans and the
 controller model moves the robot. In a cell (``hardware``, used by the
 real-time runner) a live pose source replaces the script, the ``Irc5Output``
-sends the command to the real controller, and its ``tau_sync`` keeps the PC's
-copy of the path parameter on the robot's real progress; the controller model
+sends the command to the real controller, and its ``reported_tau`` keeps the PC's
+copy of the path parameter on the robot's real progress (wired the same way when a
+simulation talks to a simulated IRC5, ``irc5.enabled``); the controller model
 stays in between as the PC's estimate of the override between replies.
 """
 
@@ -29,7 +31,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
-from hrc_drake.robot.irb140 import add_irb140, make_irb140_plant
+from hrc_drake.robot.irb140 import add_irb140
 from hrc_drake.robot.path import make_path
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.scenario import Scenario
@@ -47,19 +49,54 @@ from hrc_drake.visualization import HumanOccupancyVisualizer, draw_polytopes
 class Hardware:
     """The systems of a real cell, used by ``build_diagram`` instead of the simulated ones.
 
-    ``pose_source``: any system with an abstract ``human_poses`` output
-    (``HumanPoses``), e.g. ``LiveHumanPoseSource``; it replaces the scripted
-    humans. ``irc5_output``: a system with a ``speed_scaling`` input and a
-    ``tau_sync`` output (``Irc5Output``); it replaces the one the scenario's
-    ``irc5`` block would create, and its ``tau_sync`` drives the trajectory
-    source. Either may be ``None`` to keep the simulated part. ``background_perception``:
-    predict the occupancy in a worker thread (``BackgroundOccupancyPredictor``), for a
-    diagram run at wall-clock rate.
+    ``pose_source``: any system with an abstract ``measured_configurations`` output
+    (``HumanConfigurations``), e.g. ``LiveHumanPoseSource``; it replaces the scripted
+    humans. ``irc5_output``: a system with a ``commanded_override`` input and
+    ``reported_tau`` and ``reported_tau_is_new`` outputs (``Irc5Output``); it replaces the
+    one the scenario's ``irc5`` block would create; either one's ``reported_tau`` drives
+    the trajectory source. Either may be ``None`` to keep the simulated part.
+    ``background_perception``: predict the occupancy in a worker thread
+    (``BackgroundOccupancyPredictor``), for a diagram run at wall-clock rate.
     """
 
     pose_source: LeafSystem | None = None
     irc5_output: LeafSystem | None = None
     background_perception: bool = False
+
+    def close(self) -> None:
+        """Send 0 and close the IRC5 link, stop the pose source's thread and close its
+        receiver (each if it has one; idempotent). A runner calls it on every exit path."""
+        if self.irc5_output is not None and hasattr(self.irc5_output, "close"):
+            self.irc5_output.close()
+        if self.pose_source is not None:
+            if hasattr(self.pose_source, "close"):
+                self.pose_source.close()
+            receiver = getattr(self.pose_source, "receiver", None)
+            if receiver is not None and hasattr(receiver, "close"):
+                receiver.close()
+
+
+def make_hardware(scenario: Scenario, path=None) -> Hardware:
+    """The live systems of ``scenario.hardware`` (a validated deployment): a
+    ``LiveHumanPoseSource`` on a UDP receiver, fitting in its own thread, the
+    ``Irc5Output`` to the controller on ``path`` (default: made from ``scenario.path``), and
+    the occupancy predicted in the background. Close it with ``Hardware.close``."""
+    from hrc_drake.systems.irc5_output import Irc5Output
+    from hrc_drake.systems.live_pose_source import make_live_pose_source
+
+    config = scenario.hardware
+    if config is None:
+        raise ValueError(f"scenario {scenario.name!r} has no hardware block")
+    path = path if path is not None else make_path(scenario.path, "scenario.path")
+    pose_source = make_live_pose_source(
+        config.skeleton, scenario.human_model(), scenario.sensor.period, background=True,
+        acceleration_limit=scenario.human.motion_aware.acceleration_limit)
+    try:
+        irc5_output = Irc5Output(config.irc5, path, config.irc5_period)
+    except Exception:
+        Hardware(pose_source=pose_source).close()
+        raise
+    return Hardware(pose_source, irc5_output, background_perception=True)
 
 
 @dataclass
@@ -73,7 +110,7 @@ class StationHandles:
     kinematics: SegmentKinematics
     pose_source: LeafSystem
     predictor: OccupancyPredictor
-    speed_scaling: LeafSystem
+    speed_law: LeafSystem
     response: ControllerResponse
     trajectory_source: TimeScaledTrajectorySource
     logger: RunLogger
@@ -149,29 +186,41 @@ def build_diagram(
             scenario.human.base_model,
             slices=scenario.safety.slices if scenario.safety.rows == "plane" else 1,
             **plan_slices(scenario),
+            motion=scenario.human.motion_aware,
             **background,
         ),
     )
-    builder.Connect(pose_source.GetOutputPort("human_poses"), predictor.GetInputPort("human_poses"))
+    builder.Connect(pose_source.GetOutputPort("measured_configurations"),
+                    predictor.GetInputPort("measured_configurations"))
 
-    kinematics = SegmentKinematics(make_irb140_plant(), segments, scenario.safety.margin)
+    # The one IRB 140 of the Diagram: posed from q for the SceneGraph, and read by every
+    # system that needs the robot's kinematics (the speed law, the logger).
+    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+    plant = MultibodyPlant(0.0)
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    add_irb140(plant)
+    plant.Finalize()
+    kinematics = SegmentKinematics(plant, segments, scenario.safety.margin)
     # The speed law of scenario.safety.law; every law has SpeedScaling's outputs.
-    scaling = builder.AddNamedSystem("speed_scaling", make_speed_law(scenario, kinematics, model))
+    scaling = builder.AddNamedSystem(
+        "speed_law", make_speed_law(scenario, kinematics, model, path)
+    )
     response = builder.AddNamedSystem(
         "controller_response", ControllerResponse(scenario.braking, period)
     )
     source = builder.AddNamedSystem("trajectory_source", TimeScaledTrajectorySource(path, period))
     connect_speed_law(builder, scaling, {
         "occupancy": predictor.GetOutputPort("occupancy"),
-        "human_poses": pose_source.GetOutputPort("human_poses"),
+        "measured_configurations": pose_source.GetOutputPort("measured_configurations"),
         "q": source.GetOutputPort("q"),
         "v_nominal": source.GetOutputPort("v_nominal"),
         "tau": source.GetOutputPort("tau"),
         "controller_state": response.GetOutputPort("controller_state"),
     })
-    builder.Connect(scaling.GetOutputPort("speed_scaling"), response.GetInputPort("speed_scaling"))
+    command = scaling.GetOutputPort("commanded_override")
+    builder.Connect(command, response.GetInputPort("commanded_override"))
     builder.Connect(
-        response.GetOutputPort("applied_speed_scaling"), source.GetInputPort("speed_scaling")
+        response.GetOutputPort("applied_override"), source.GetInputPort("applied_override")
     )
 
     irc5_output = hardware.irc5_output
@@ -179,18 +228,13 @@ def build_diagram(
         irc5_output = make_irc5_output(scenario, path)
     if irc5_output is not None:
         builder.AddNamedSystem("irc5_output", irc5_output)
-        builder.Connect(
-            scaling.GetOutputPort("speed_scaling"), irc5_output.GetInputPort("speed_scaling")
-        )
-        if hardware.irc5_output is not None:
-            builder.Connect(irc5_output.GetOutputPort("tau_sync"), source.GetInputPort("tau_sync"))
+        builder.Connect(command, irc5_output.GetInputPort("commanded_override"))
+        # The controller's reported progress keeps the PC's tau on the robot's, in a
+        # simulation with a (simulated) IRC5 as in a cell.
+        for name in ("reported_tau", "reported_tau_is_new"):
+            builder.Connect(irc5_output.GetOutputPort(name), source.GetInputPort(name))
 
-    # The robot for visualisation: a plant with no dynamics, posed from q.
-    plant = MultibodyPlant(0.0)
-    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_irb140(plant)
-    plant.Finalize()
+    # The robot for visualisation: the plant (no dynamics) posed from q.
     to_pose = builder.AddNamedSystem("robot_pose", MultibodyPositionToGeometryPose(plant))
     builder.Connect(source.GetOutputPort("q"), to_pose.get_input_port())
     builder.Connect(
@@ -200,17 +244,17 @@ def build_diagram(
     logger = builder.AddNamedSystem(
         "run_logger",
         RunLogger(
-            SegmentKinematics(make_irb140_plant(), segments, scenario.safety.margin),
+            kinematics,
             period,
             human_names,
             tuple(obstacle.name for obstacle in scenario.static_obstacles),
             snapshot_period=1.0 / scenario.replay_rate,
         ),
     )
-    builder.Connect(scaling.GetOutputPort("speed_scaling"), logger.GetInputPort("speed_scaling"))
+    builder.Connect(command, logger.GetInputPort("commanded_override"))
     builder.Connect(
-        response.GetOutputPort("applied_speed_scaling"),
-        logger.GetInputPort("applied_speed_scaling"),
+        response.GetOutputPort("applied_override"),
+        logger.GetInputPort("applied_override"),
     )
     for name in ("min_distance", "binding"):
         builder.Connect(scaling.GetOutputPort(name), logger.GetInputPort(name))
@@ -230,7 +274,8 @@ def build_diagram(
             "human_visualizer", HumanOccupancyVisualizer(meshcat, model, sensor_period)
         )
         builder.Connect(
-            pose_source.GetOutputPort("human_poses"), human_visualizer.GetInputPort("human_poses")
+            pose_source.GetOutputPort("measured_configurations"),
+            human_visualizer.GetInputPort("measured_configurations"),
         )
         builder.Connect(
             predictor.GetOutputPort("occupancy"), human_visualizer.GetInputPort("occupancy")
@@ -247,7 +292,7 @@ def build_diagram(
         kinematics=kinematics,
         pose_source=pose_source,
         predictor=predictor,
-        speed_scaling=scaling,
+        speed_law=scaling,
         response=response,
         trajectory_source=source,
         logger=logger,

@@ -37,12 +37,13 @@ def run_realtime(system: Irc5Output, delta: float, duration: float):
 def test_ports_and_initial_outputs():
     path = cyclic_path()
     system = make_output(50321, path)
-    assert system.get_input_port().get_name() == "speed_scaling"
+    assert system.get_input_port().get_name() == "commanded_override"
     context = system.CreateDefaultContext()
     link = system.GetOutputPort("link_state").Eval(context)
     assert link[0] == 0.0 and np.isinf(link[1])
     assert np.all(np.isnan(system.GetOutputPort("measured_q").Eval(context)))
-    np.testing.assert_array_equal(system.GetOutputPort("tau_sync").Eval(context), [0.0, 0.0])
+    assert system.GetOutputPort("reported_tau_is_new").Eval(context) is False
+    np.testing.assert_array_equal(system.GetOutputPort("reported_tau").Eval(context), [0.0])
     system.close()
     with pytest.raises(ValueError, match="irc5.period"):
         make_output(50321, path, period=0.0)
@@ -64,10 +65,11 @@ def test_sends_delta_and_resynchronises_tau_from_the_reported_joints():
         assert status.applied_override == 0.0 and status.tau > 0.2
         link = system.GetOutputPort("link_state").Eval(context)
         measured_q = system.GetOutputPort("measured_q").Eval(context)
-        tau_sync = system.GetOutputPort("tau_sync").Eval(context)
+        reported_tau = system.GetOutputPort("reported_tau").Eval(context)
         assert link[2] == 0.0 and link[3] < 1e-3
         np.testing.assert_allclose(measured_q, status.q, atol=np.radians(0.006))
-        assert tau_sync[0] == 1.0 and tau_sync[1] == pytest.approx(status.tau, abs=1e-3)
+        assert system.GetOutputPort("reported_tau_is_new").Eval(context) is True
+        assert reported_tau[0] == pytest.approx(status.tau, abs=1e-3)
         system.close()
         assert wait_for(lambda: not sim.status().connected)
         assert sim.status().received_override == 0.0
@@ -124,7 +126,7 @@ def test_without_a_controller_the_link_reads_disconnected():
     _, context = run_realtime(system, 1.0, 0.2)
     link = system.GetOutputPort("link_state").Eval(context)
     assert link[0] == 0.0 and np.isinf(link[1])
-    assert system.GetOutputPort("tau_sync").Eval(context)[0] == 0.0
+    assert system.GetOutputPort("reported_tau_is_new").Eval(context) is False
     assert system.client.state.faults >= 1
     system.close()
 
@@ -144,8 +146,9 @@ def test_trajectory_source_follows_the_controller_not_its_own_delta():
         sent = builder.AddSystem(ConstantVectorSource([0.3]))
         own = builder.AddSystem(ConstantVectorSource([1.0]))
         builder.Connect(sent.get_output_port(), output.get_input_port())
-        builder.Connect(own.get_output_port(), source.GetInputPort("speed_scaling"))
-        builder.Connect(output.GetOutputPort("tau_sync"), source.GetInputPort("tau_sync"))
+        builder.Connect(own.get_output_port(), source.GetInputPort("applied_override"))
+        for name in ("reported_tau", "reported_tau_is_new"):
+            builder.Connect(output.GetOutputPort(name), source.GetInputPort(name))
         diagram = builder.Build()
         simulator = Simulator(diagram)
         simulator.set_target_realtime_rate(1.0)
@@ -157,3 +160,20 @@ def test_trajectory_source_follows_the_controller_not_its_own_delta():
     # Unsynced it would be at 1.0; the controller, with latency and ramp, is below 0.3.
     assert controller_tau < 0.3
     assert abs(tau - controller_tau) < 0.02
+
+
+def test_network_io_happens_in_the_publish_event_only():
+    """The update latches the command and copies what arrived; the publish event sends."""
+    path = cyclic_path()
+    system = make_output(50321, path)  # nobody listens: the exchanges fail, harmlessly
+    sent = []
+    exchange = system.client.update
+    system.client.update = lambda percent: sent.append(percent) or exchange(percent)
+    context = system.CreateDefaultContext()
+    system.get_input_port().FixValue(context, [0.4])
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert sent == []  # no I/O in the update
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.02)
+    assert sent and sent[-1] == pytest.approx(40.0)  # the latched command went out
+    system.close()

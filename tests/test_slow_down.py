@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hrc_drake.human import HumanModel
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.robot.braking import BrakingConfig, step_override
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
@@ -143,7 +143,7 @@ def test_the_predictor_adds_plan_slices_after_the_stopping_horizon():
     p = np.zeros(12)
     p[:2] = 2.0, 0.5
     p[[7, 11]] = np.pi
-    occupancy = predictor.predict(HumanPoses(configurations=p[None], times=(0.9,),
+    occupancy = predictor.predict(HumanConfigurations(configurations=p[None], times=(0.9,),
                                              ids=(0,)), 1.0)
     times = np.array([s.time for s in occupancy.slices])
     assert np.allclose(times, 1.0 + np.r_[0.54 * np.arange(1, 5) / 4,
@@ -175,5 +175,16 @@ def test_the_station_predicts_the_plan_slices_the_scenario_asks_for():
     assert len(times) == safety.slices + safety.slow_down_slices
     whole = times[safety.slices - 1]
     assert times[-1] == pytest.approx(whole + 0.6 - scenario.braking.stop_time, abs=1e-9)
-    scaling = handles.speed_scaling.GetMyContextFromRoot(simulator.get_context())
-    assert handles.speed_scaling.GetOutputPort("speed_scaling").Eval(scaling)[0] > 0.0
+    scaling = handles.speed_law.GetMyContextFromRoot(simulator.get_context())
+    assert handles.speed_law.GetOutputPort("commanded_override").Eval(scaling)[0] > 0.0
+
+
+def test_the_shipped_slow_down_variant_is_the_case_study_with_a_plan():
+    from hrc_drake.paths import model_file
+
+    variant = load_scenario(model_file("scenarios/case_study_slow_down.yaml"))
+    case_study = load_scenario()
+    assert variant.safety.slow_down_time == 0.6
+    variant.safety.slow_down_time = 0.0
+    variant.name, variant.based_on = case_study.name, case_study.based_on
+    assert variant == case_study  # nothing else differs

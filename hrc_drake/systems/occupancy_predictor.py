@@ -4,6 +4,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hrc_drake.human.base_motion import BaseMotion, MotionAwareConfig
 from hrc_drake.human.bodies import ModelCache
 from hrc_drake.human.model import HumanModel
 from hrc_drake.human.occupancy import (
@@ -13,7 +14,7 @@ from hrc_drake.human.occupancy import (
     predict_occupancy_slices,
 )
 from hrc_drake.human.polytope import Occupancy, OccupancySlice
-from hrc_drake.human.poses import HumanPoses
+from hrc_drake.human.poses import HumanConfigurations
 
 
 class OccupancyPredictor(LeafSystem):
@@ -26,8 +27,8 @@ class OccupancyPredictor(LeafSystem):
     computed in a periodic unrestricted update (and at initialization) and
     held in state; ``occupancy`` reads it, ``horizon`` is the longest horizon
     used (0 with no humans). Each human is predicted with its own body
-    (``HumanPoses.bodies``, ``model``'s when None) grown by its margin
-    (``HumanPoses.margins``, rounded up to 1 cm), the models built once and
+    (``HumanConfigurations.bodies``, ``model``'s when None) grown by its margin
+    (``HumanConfigurations.margins``, rounded up to 1 cm), the models built once and
     cached. With ``slices = K`` the occupancy is also resolved in time
     (``Occupancy.slices``): slice k, k = 1..K, holds everything each human can reach by
     the absolute time ``t + (stopping_time + period) * k / K``, predicted from its
@@ -36,6 +37,10 @@ class OccupancyPredictor(LeafSystem):
     spaced up to ``t + plan_horizon + period``: what a planned slow-down to rest over
     that longer time must stay clear of (``SafetyConfig.slow_down_time``); they do not
     change the first K or ``polytopes``.
+    With ``motion.enabled``, a human whose pose carries a measured base velocity
+    (``HumanConfigurations.base_velocity_errors`` finite) has each slice's walk capped by
+    what ``motion``'s acceleration and speed limits allow from it
+    (:mod:`hrc_drake.human.base_motion`); the others keep the base model alone.
     Fail safe: invalid poses, a measurement more than
     ``future_tolerance`` ahead of the clock, or any error give
     ``Occupancy.invalid()``, which stops the robot.
@@ -44,7 +49,7 @@ class OccupancyPredictor(LeafSystem):
 
         name: OccupancyPredictor
         input_ports:
-        - human_poses
+        - measured_configurations
         output_ports:
         - occupancy
         - horizon
@@ -61,8 +66,11 @@ class OccupancyPredictor(LeafSystem):
         slices: int = 1,
         plan_horizon: float = 0.0,
         plan_slices: int = 0,
+        motion: MotionAwareConfig | None = None,
     ):
         super().__init__()
+        self._motion = motion if motion is not None else MotionAwareConfig()
+        self._motion.validate()
         if not (np.isfinite(stopping_time) and stopping_time > 0.0):
             raise ValueError(f"stopping_time must be > 0, got {stopping_time!r}")
         if not (np.isfinite(period) and period > 0.0):
@@ -103,7 +111,7 @@ class OccupancyPredictor(LeafSystem):
         self._models = ModelCache(model)
         self._future_tolerance = float(future_tolerance)
         self._poses = self.DeclareAbstractInputPort(
-            "human_poses", AbstractValue.Make(HumanPoses())
+            "measured_configurations", AbstractValue.Make(HumanConfigurations())
         )
         self._occupancy = self.DeclareAbstractState(AbstractValue.Make(Occupancy.invalid()))
         self._horizon = self.DeclareDiscreteState(1)
@@ -114,10 +122,10 @@ class OccupancyPredictor(LeafSystem):
             "horizon", BasicVector(1), self._calc_horizon, {self.xd_ticket()}
         )
 
-    def predict(self, poses: HumanPoses, now: float) -> Occupancy:
+    def predict(self, poses: HumanConfigurations, now: float) -> Occupancy:
         """The occupancy for ``poses`` at clock time ``now`` (fail safe: see the class)."""
         try:
-            if not isinstance(poses, HumanPoses) or not poses.valid:
+            if not isinstance(poses, HumanConfigurations) or not poses.valid:
                 return Occupancy.invalid()
             times = np.asarray(poses.times, dtype=float)
             if not (np.isfinite(now) and np.all(np.isfinite(times))):
@@ -127,13 +135,19 @@ class OccupancyPredictor(LeafSystem):
             ages = np.maximum(now - times, 0.0)
             ahead = self._ahead  # (K + plan_slices,)
             layers = [[] for _ in ahead]
-            for p, age, human, body, margin in zip(
-                poses.configurations, ages, poses.ids, poses.bodies, poses.margins, strict=True
+            for p, age, human, body, margin, velocity, error in zip(
+                poses.configurations, ages, poses.ids, poses.bodies, poses.margins,
+                poses.base_velocities, poses.base_velocity_errors, strict=True
             ):
                 model = self._models.model(body, margin)
+                motion = None
+                if self._motion.enabled and np.isfinite(error):
+                    motion = BaseMotion(tuple(velocity), float(error),
+                                        self._motion.acceleration_limit,
+                                        self._motion.speed_limit)
                 for layer, polytopes in zip(layers, predict_occupancy_slices(
-                        model, p, age + ahead, self._base_model, human, self._settings),
-                        strict=True):
+                        model, p, age + ahead, self._base_model, human, self._settings,
+                        motion), strict=True):
                     layer.extend(polytopes)
             slices = tuple(OccupancySlice(now + offset, tuple(layer))
                            for offset, layer in zip(ahead, layers, strict=True))
@@ -147,7 +161,7 @@ class OccupancyPredictor(LeafSystem):
         try:
             poses = self._poses.Eval(context)
         except Exception:  # noqa: BLE001 - e.g. an unconnected input: fail safe
-            poses = HumanPoses.invalid()
+            poses = HumanConfigurations.invalid()
         occupancy = self.predict(poses, context.get_time())
         state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)
         state.get_mutable_discrete_state(self._horizon).SetFromVector([occupancy.horizon])

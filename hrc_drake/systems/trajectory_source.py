@@ -9,6 +9,7 @@ plays the path at programmed speed, ``delta = 0`` holds the robot where it is.
 import logging
 import math
 
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -18,7 +19,7 @@ _log = logging.getLogger(__name__)
 _TAU, _CYCLES, _DELTA, _CLAMPED = range(4)
 
 
-def clamp_speed_scaling(value: float) -> tuple[float, bool]:
+def clamp_override(value: float) -> tuple[float, bool]:
     """``(delta, clamped)``: ``value`` limited to [0, 1]; anything not finite counts as 0."""
     value = float(value)
     if not math.isfinite(value):
@@ -34,16 +35,17 @@ class TimeScaledTrajectorySource(LeafSystem):
 
         name: TimeScaledTrajectorySource
         input_ports:
-        - speed_scaling
-        - tau_sync (optional)
+        - applied_override
+        - reported_tau (optional)
+        - reported_tau_is_new (optional)
         output_ports:
         - q
         - v
         - v_nominal
         - tau
         - cycles
-        - speed_scaling_applied
-        - speed_scaling_clamped
+        - played_override
+        - override_clamped
 
     Discrete state ``[tau, cycles, delta, clamped]``, updated every ``period``
     (the first update at t = 0, so tau = delta * t for a constant delta):
@@ -54,16 +56,16 @@ class TimeScaledTrajectorySource(LeafSystem):
     cycles, so the unwrapped progress is ``cycles * period_of_path + tau``. A
     non-cyclic path stops at its end.
 
-    ``tau_sync`` = ``[flag, tau]`` (optional; ignored when not connected): when
-    flag > 0.5 the update sets tau to the given value (wrapped) instead of
-    advancing it, e.g. to follow the progress a real controller reports. A
-    non-finite sync value holds tau where it is.
+    ``reported_tau`` (a tau) and ``reported_tau_is_new`` (a bool; both optional, used only when
+    both are connected): while ``reported_tau_is_new`` is True the update sets tau to
+    ``reported_tau`` (wrapped) instead of advancing it, e.g. to follow the progress a real
+    controller reports (``Irc5Output``). A non-finite ``reported_tau`` holds tau where it is.
 
     Every output depends on the state only (no direct feedthrough), so the speed
     scaling can be computed from ``q`` and ``v_nominal`` and fed back:
     ``q = x(tau)``, ``v_nominal = x'(tau)`` (the direction of motion even when
     stopped), ``v = x'(tau) * delta`` with the ``delta`` applied over the last
-    period (the one that brought tau here), ``speed_scaling_applied = delta``.
+    period (the one that brought tau here), ``played_override = delta``.
     """
 
     def __init__(
@@ -93,8 +95,10 @@ class TimeScaledTrajectorySource(LeafSystem):
 
         tau, cycles = self._wrap(float(initial_tau), 0.0)
         self.DeclareDiscreteState(BasicVector([tau, cycles, 0.0, 0.0]))
-        self._speed_scaling = self.DeclareVectorInputPort("speed_scaling", 1)
-        self._tau_sync = self.DeclareVectorInputPort("tau_sync", 2)
+        self._override = self.DeclareVectorInputPort("applied_override", 1)
+        self._reported_tau = self.DeclareVectorInputPort("reported_tau", 1)
+        self._reported_tau_is_new = self.DeclareAbstractInputPort("reported_tau_is_new",
+                                                              AbstractValue.Make(False))
         from_state = {self.xd_ticket()}
         self.DeclareVectorOutputPort("q", size, self._calc_q, from_state)
         self.DeclareVectorOutputPort("v", size, self._calc_v, from_state)
@@ -102,8 +106,8 @@ class TimeScaledTrajectorySource(LeafSystem):
         for name, index in (
             ("tau", _TAU),
             ("cycles", _CYCLES),
-            ("speed_scaling_applied", _DELTA),
-            ("speed_scaling_clamped", _CLAMPED),
+            ("played_override", _DELTA),
+            ("override_clamped", _CLAMPED),
         ):
             self.DeclareVectorOutputPort(
                 name,
@@ -128,23 +132,23 @@ class TimeScaledTrajectorySource(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         state = context.get_discrete_state_vector().value()
-        delta, clamped = clamp_speed_scaling(self._speed_scaling.Eval(context)[0])
+        delta, clamped = clamp_override(self._override.Eval(context)[0])
         if clamped and not self._warned:
             self._warned = True
             _log.warning(
-                "speed_scaling input %r is outside [0, 1] or not finite; clamped to %g "
-                "(reported on the speed_scaling_clamped output; warned once)",
-                self._speed_scaling.Eval(context)[0],
+                "applied_override input %r is outside [0, 1] or not finite; clamped to %g "
+                "(reported on the override_clamped output; warned once)",
+                self._override.Eval(context)[0],
                 delta,
             )
         tau = state[_TAU] + delta * self._period
-        if self._tau_sync.HasValue(context):
-            flag, synced = self._tau_sync.Eval(context)
-            if flag > 0.5:
-                if math.isfinite(synced):
-                    tau = synced
-                else:
-                    tau, delta = state[_TAU], 0.0
+        if (self._reported_tau.HasValue(context) and self._reported_tau_is_new.HasValue(context)
+                and self._reported_tau_is_new.Eval(context) is True):
+            synced = self._reported_tau.Eval(context)[0]
+            if math.isfinite(synced):
+                tau = synced
+            else:
+                tau, delta = state[_TAU], 0.0
         tau, cycles = self._wrap(tau, state[_CYCLES])
         discrete_state.get_mutable_vector().SetFromVector([tau, cycles, delta, float(clamped)])
 
