@@ -85,7 +85,6 @@ def scenario_metrics(scenario) -> dict:
     from pydrake.systems.analysis import Simulator
 
     from hrc_drake.compare import measure, worker_distances
-    from hrc_drake.robot.irb140 import make_irb140_plant
     from hrc_drake.robot.segments import SegmentKinematics, load_segments
     from hrc_drake.simulation import true_body_clearances
     from hrc_drake.station import build_diagram
@@ -95,10 +94,10 @@ def scenario_metrics(scenario) -> dict:
     simulator = Simulator(diagram)
     simulator.Initialize()
     simulator.AdvanceTo(scenario.duration)
-    log = handles.logger.log()
-    kinematics = SegmentKinematics(
-        make_irb140_plant(), load_segments(scenario.robot.segments_path()), 0.0
-    )
+    log = handles.logger.log(simulator.get_context())
+    # The Diagram's own plant; margin 0: the capsules themselves against the true bodies.
+    kinematics = SegmentKinematics(handles.plant, load_segments(scenario.robot.segments_path()),
+                                   0.0)
     clearance = true_body_clearances(log, scenario.human_model(), kinematics)
     metrics = measure(log, scenario, scenario.safety.law, clearance,
                       worker_distances(log, robot_base_axis()))
