@@ -1,6 +1,7 @@
 # Campaign 'case_study', draw 35 (seed 14) under occupancy: clearance among the worst.
 # Its row: progress 0.2712 cycles, min clearance moving 0.5944 m, at rest 0.5845 m, stopped 4.568 s.
 # Replay: hrc-drake simulate occupancy_clearance_3_draw0035.yaml
+based_on: ''
 name: case_study_draw0035_occupancy
 robot:
   segments_file: irb140/segments.yaml
@@ -69,6 +70,10 @@ human:
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
   base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
 sensor:
   rate: 29.81
   latency: 0.055

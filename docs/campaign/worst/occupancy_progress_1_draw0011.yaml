@@ -1,6 +1,7 @@
 # Campaign 'case_study', draw 11 (seed 14) under occupancy: progress among the worst.
 # Its row: progress 0.0000 cycles, min clearance moving inf m, at rest 0.4367 m, stopped 8.004 s.
 # Replay: hrc-drake simulate occupancy_progress_1_draw0011.yaml
+based_on: ''
 name: case_study_draw0011_occupancy
 robot:
   segments_file: irb140/segments.yaml
@@ -69,6 +70,10 @@ human:
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
   base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
 sensor:
   rate: 18.68
   latency: 0.093

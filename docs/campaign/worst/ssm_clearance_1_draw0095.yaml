@@ -1,6 +1,7 @@
 # Campaign 'case_study', draw 95 (seed 14) under ssm: clearance among the worst.
 # Its row: progress 0.2603 cycles, min clearance moving 0.4856 m, at rest 0.0870 m, stopped 5.520 s.
 # Replay: hrc-drake simulate ssm_clearance_1_draw0095.yaml
+based_on: ''
 name: case_study_draw0095_ssm
 robot:
   segments_file: irb140/segments.yaml
@@ -69,6 +70,10 @@ human:
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
   base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
 sensor:
   rate: 22.02
   latency: 0.028

@@ -1,6 +1,7 @@
 # Campaign 'case_study', draw 160 (seed 14) under ssm: clearance among the worst.
 # Its row: progress 0.1397 cycles, min clearance moving 0.5140 m, at rest 0.1375 m, stopped 6.356 s.
 # Replay: hrc-drake simulate ssm_clearance_2_draw0160.yaml
+based_on: ''
 name: case_study_draw0160_ssm
 robot:
   segments_file: irb140/segments.yaml
@@ -69,6 +70,10 @@ human:
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
   base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
 sensor:
   rate: 18.35
   latency: 0.068

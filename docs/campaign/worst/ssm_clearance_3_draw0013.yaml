@@ -1,6 +1,7 @@
 # Campaign 'case_study', draw 13 (seed 14) under ssm: clearance among the worst.
 # Its row: progress 0.1631 cycles, min clearance moving 0.5446 m, at rest 0.2542 m, stopped 6.296 s.
 # Replay: hrc-drake simulate ssm_clearance_3_draw0013.yaml
+based_on: ''
 name: case_study_draw0013_ssm
 robot:
   segments_file: irb140/segments.yaml
@@ -69,6 +70,10 @@ human:
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
   base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
 sensor:
   rate: 28.35
   latency: 0.053

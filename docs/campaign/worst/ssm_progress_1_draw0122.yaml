@@ -1,6 +1,7 @@
 # Campaign 'case_study', draw 122 (seed 14) under ssm: progress among the worst.
 # Its row: progress 0.0163 cycles, min clearance moving 0.7904 m, at rest 0.4220 m, stopped 6.836 s.
 # Replay: hrc-drake simulate ssm_progress_1_draw0122.yaml
+based_on: ''
 name: case_study_draw0122_ssm
 robot:
   segments_file: irb140/segments.yaml
@@ -69,6 +70,10 @@ human:
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
   base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
 sensor:
   rate: 23.37
   latency: 0.079

@@ -1,6 +1,7 @@
 # Campaign 'case_study', draw 124 (seed 14) under ssm: progress among the worst.
 # Its row: progress 0.0302 cycles, min clearance moving 0.7047 m, at rest 0.0214 m, stopped 7.368 s.
 # Replay: hrc-drake simulate ssm_progress_2_draw0124.yaml
+based_on: ''
 name: case_study_draw0124_ssm
 robot:
   segments_file: irb140/segments.yaml
@@ -69,6 +70,10 @@ human:
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
   base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
 sensor:
   rate: 15.21
   latency: 0.05
