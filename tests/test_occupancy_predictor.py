@@ -133,3 +133,24 @@ def test_construction_loads_the_compiled_sweep():
         "assert sweep.predict_slices.signatures\n"
     )
     subprocess.run([sys.executable, "-c", script], check=True, timeout=600)
+
+
+def test_models_of_past_calibrations_are_released():
+    """A live run builds a model per calibrated body and margin; the prediction's caches
+    must not keep every one alive (a 30-minute soak grew by 50 MB before)."""
+    import gc
+    import weakref
+
+    from hrc_drake.human.model import BodyDimensions
+    from hrc_drake.human.occupancy import predict_occupancy
+
+    p = np.zeros(12)
+    p[[7, 11]] = np.pi
+    first = HumanModel(BodyDimensions(), margin=0.01)
+    predict_occupancy(first, p, 0.3)
+    released = weakref.ref(first)
+    del first
+    for k in range(40):  # later calibrations
+        predict_occupancy(HumanModel(BodyDimensions(), margin=0.02 + 0.01 * k), p, 0.3)
+    gc.collect()
+    assert released() is None

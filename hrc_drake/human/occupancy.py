@@ -430,7 +430,7 @@ class _ChainPlan:
     offsets: np.ndarray
 
 
-@functools.cache
+@functools.lru_cache(maxsize=32)  # bounded: a live run builds a model per calibration
 def _chain_plan(model: HumanModel) -> _ChainPlan:
     chains = {limb: model.chains[model.limb_frames[limb]] for limb in model.local_limbs}
     names = tuple(model.local_limbs)
