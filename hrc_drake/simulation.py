@@ -38,12 +38,14 @@ STILL_SPEED = 1e-6
 
 @dataclass
 class RunResult:
-    """What a run produced: the log arrays, the occupancy snapshots and the summary."""
+    """What a run produced: the log arrays, the occupancy snapshots, the summary and the
+    Diagram's Graphviz source (``diagram_dot``: its systems and their connected ports)."""
 
     log: dict
     snapshots: list
     summary: dict
     wall_time: float
+    diagram_dot: str = ""
 
 
 #: A joint moving less than this (rad) in a control period does not move.
@@ -144,6 +146,7 @@ def run_scenario(
         snapshots=list(handles.logger.snapshots(simulator.get_context())),
         summary=summary,
         wall_time=time.perf_counter() - start,
+        diagram_dot=diagram.GetGraphvizString(max_depth=1),
     )
 
 
@@ -160,7 +163,8 @@ def _progress(fraction: float, sim_time: float, wall: float) -> None:
 
 
 def write_outputs(scenario: Scenario, result: RunResult, output: Path) -> dict:
-    """Write the log, plots, replay and summary into ``output``; returns the paths."""
+    """Write the log, plots, replay, summary and the Diagram (``diagram.dot``: render it
+    with Graphviz, ``dot -Tsvg diagram.dot``) into ``output``; returns the paths."""
     output.mkdir(parents=True, exist_ok=True)
     paths = {
         "log": write_log_csv(output / "log.csv", result.log),
@@ -186,6 +190,9 @@ def write_outputs(scenario: Scenario, result: RunResult, output: Path) -> dict:
     paths["summary_json"].write_text(json.dumps(finite, indent=2) + "\n")
     paths["summary_txt"] = output / "summary.txt"
     paths["summary_txt"].write_text(summary_text(summary))
+    if result.diagram_dot:
+        paths["diagram"] = output / "diagram.dot"
+        paths["diagram"].write_text(result.diagram_dot)
     return paths
 
 

@@ -8,6 +8,8 @@ headless Chromium.
 
 import argparse
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -64,6 +66,28 @@ def test_outputs_are_written(run):
     assert summary["minimum_clearance_moving"] > 0.0
     assert np.isfinite(summary["minimum_clearance_at_rest"])
     assert "minimum clearance" in (output / "summary.txt").read_text()
+
+
+def connected_port_names(dot: str) -> set:
+    """The port names a Drake Graphviz source shows (its table cells ``PORT="u0" ...>name``),
+    but SceneGraph's, which carry the run's source ids (``Source_18_pose``)."""
+    names = set(re.findall(r"PORT=\"[uy]\d+\"[^>]*>(\w+)<", dot))
+    return {name for name in names if not name.startswith("Source_")}
+
+
+def test_the_diagram_is_written_and_the_readme_picture_is_current(run):
+    """``diagram.dot`` shows the run's Diagram, and docs/diagram.svg (the README's picture,
+    rendered from it) names the same systems and ports: a renamed port fails here."""
+    output, _, _ = run
+    dot = (output / "diagram.dot").read_text()
+    ports = connected_port_names(dot)
+    assert {"measured_configurations", "occupancy", "commanded_override",
+            "applied_override"} <= ports
+    picture = (Path(__file__).parents[1] / "docs" / "diagram.svg").read_text()
+    missing = sorted(name for name in ports | set(re.findall(r"name=(\w+)", dot))
+                     if f">{name}<" not in picture and f"name={name}<" not in picture)
+    assert not missing, (f"docs/diagram.svg is stale (missing {missing}): render it anew, "
+                         "dot -Tsvg outputs/case_study/diagram.dot > docs/diagram.svg")
 
 
 def test_full_speed_while_the_worker_is_far(run):
