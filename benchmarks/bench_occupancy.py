@@ -17,7 +17,8 @@ sampled motions, then improved by coordinate ascent over the motion
 (:mod:`hrc_drake.human.reach`: every pose admissible and reached within the horizon
 by construction, coupled limits (15b)-(15c), the unicycle's turn and walk and the
 path's staying inside (15c) included). So the figures bound the looseness from above.
-``--sweep '{"arm_cores": false}'`` passes SweepSettings fields.
+``--sweep '{"arm_cores": false}'`` passes SweepSettings fields; ``--arm-limits paper``
+the paper's arm limits (15) instead of the recorded ones (the same configurations).
 """
 
 import argparse
@@ -26,6 +27,7 @@ import os
 import time
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from hrc_drake.human import (
     HumanModel,
@@ -36,21 +38,23 @@ from hrc_drake.human import (
     predict_occupancy_slices_batch,
 )
 from hrc_drake.human.geometry import lattice_directions
-from hrc_drake.human.limits import project_arm_deg
+from hrc_drake.human.limits import ARM_LIMITS, PAPER_ARM_LIMITS, HumanLimits, project_arm_deg
 from hrc_drake.human.reach import MotionSpace, support_lower_bounds
 
 TIGHTNESS_HORIZONS = (0.1, 0.2, 0.3, 0.45, 0.6)
 
 
 def random_configurations(count: int, rng: np.random.Generator) -> np.ndarray:
-    """Admissible configurations spread over a 4 m x 4 m cell."""
+    """Configurations spread over a 4 m x 4 m cell, inside the paper's arm limits (so inside
+    every set of arm limits: the same configurations for each)."""
     configurations = np.zeros((count, 12))
     configurations[:, :2] = rng.uniform(-2, 2, (count, 2))
     configurations[:, 2] = rng.uniform(-np.pi, np.pi, count)
     configurations[:, 3] = np.radians(rng.uniform(-30, 90, count))
     for offset in (4, 8):
         raw = rng.uniform([-9, -50, -100, 20], [160, 160, 120, 180], (count, 4))
-        configurations[:, offset : offset + 4] = np.radians([project_arm_deg(r) for r in raw])
+        configurations[:, offset : offset + 4] = np.radians(
+            [project_arm_deg(r, PAPER_ARM_LIMITS) for r in raw])
     return configurations
 
 
@@ -142,9 +146,10 @@ def tightness(model, args, settings, rng) -> None:
     pool = random_configurations(args.configurations, rng)
     print(f"overshoot past the reachable set ({args.tightness} sampled motions, then coordinate "
           f"ascent, per direction; mean / largest over 200 directions, m, averaged over "
-          f"{args.configurations} configurations; {args.base_model}):")
+          f"{args.configurations} configurations; {args.base_model}; arm limits "
+          f"{model.limits.arm_limits}):")
     print(f"  {'limb':<16} " + "  ".join(f"{t:>11.2f} s" for t in TIGHTNESS_HORIZONS))
-    table = {}
+    table, volumes = {}, {}
     for horizon in TIGHTNESS_HORIZONS:
         figures = [
             overshoot(model, p, horizon,
@@ -154,9 +159,18 @@ def tightness(model, args, settings, rng) -> None:
         ]
         for limb in model.local_limbs:
             table[limb, horizon] = np.mean([f[limb] for f in figures], axis=0)
+        for p in pool:
+            for polytope in predict_occupancy(model, p, horizon, args.base_model,
+                                              settings=settings):
+                volumes.setdefault((polytope.limb, horizon), []).append(
+                    ConvexHull(polytope.vertices).volume)
     for limb in model.local_limbs:
         print(f"  {limb:<16} " + "  ".join(
             f"{table[limb, t][0]:.3f} / {table[limb, t][1]:.3f}" for t in TIGHTNESS_HORIZONS))
+    print("mean volume of each limb's polytope (m^3) over the same configurations:")
+    for limb in model.local_limbs:
+        print(f"  {limb:<16} " + "  ".join(
+            f"{np.mean(volumes[limb, t]):13.4f}" for t in TIGHTNESS_HORIZONS))
 
 
 def main() -> int:
@@ -171,9 +185,11 @@ def main() -> int:
                         help="measure each limb's overshoot, the reference seeded by N motions")
     parser.add_argument("--configurations", type=int, default=6, metavar="C",
                         help="configurations for --tightness")
+    parser.add_argument("--arm-limits", default="recorded", choices=sorted(ARM_LIMITS),
+                        help="the model's arm limits (human.limits.arm_limits)")
     args = parser.parse_args()
     settings = SweepSettings(**json.loads(args.sweep))
-    model = HumanModel()
+    model = HumanModel(limits=HumanLimits(arm_limits=args.arm_limits))
     rng = np.random.default_rng(0)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"(load average {load:.1f} on {os.cpu_count()} cores)")

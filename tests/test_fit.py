@@ -16,18 +16,18 @@ from hrc_drake.human.fit import (
     arm_unit_from_angles,
     fit_configuration,
 )
-from hrc_drake.human.limits import ARM_OFFSETS
+from hrc_drake.human.limits import ARM_OFFSETS, HumanLimits, arm_violation_deg
 from hrc_drake.human.model import HumanModel
 
 MODEL = HumanModel()
 
 
-def _configuration(base, rho_deg, unit_right, unit_left):
+def _configuration(base, rho_deg, unit_right, unit_left, arm=MODEL.limits.arm):
     p = np.zeros(12)
     p[:3] = base
     p[3] = np.radians(rho_deg)
-    p[4:8] = arm_angles_from_unit(np.asarray(unit_right))[0]
-    p[8:12] = arm_angles_from_unit(np.asarray(unit_left))[0]
+    p[4:8] = arm_angles_from_unit(np.asarray(unit_right), arm)[0]
+    p[8:12] = arm_angles_from_unit(np.asarray(unit_left), arm)[0]
     return p
 
 
@@ -37,6 +37,15 @@ REACHING = _configuration([1.0, -0.3, 3.0], 30.0, [0.2, 0.5, 0.5, 0.6], [0.1, 0.
 def _keypoint_error(p, q):
     a, b = MODEL.keypoints(p), MODEL.keypoints(q)
     return max(np.linalg.norm(a[name] - b[name]) for name in a)
+
+
+def _other_branch_admissible(alpha) -> bool:
+    """Whether the shoulder's other branch, (a1 + 180, 180 - a2, a3 + 180) deg (the same
+    arm), lies inside the limits for some whole turns of a1 and a3."""
+    a1, a2, a3, a4 = np.degrees(alpha)
+    return any(
+        arm_violation_deg([a1 + 180 + t1, 180 - a2, a3 + 180 + t3, a4], MODEL.limits.arm) < 1e-6
+        for t1 in (-360, 0) for t3 in (-360, 0))
 
 
 _unit = st.floats(0.0, 1.0)
@@ -65,17 +74,21 @@ def test_fit_recovers_admissible_configurations(x, y, theta, rho, right, left):
     for arm in (slice(4, 8), slice(8, 12)):
         a1, a2, a3, a4 = np.degrees(p[arm])
         # Away from the arm's singularities (straight elbow: a3 is free; upper
-        # arm along the a1 axis: a1 and a3 mix) the angles are unique.
-        if a4 < 170.0 and abs(abs(a2) - 90.0) > 10.0:
-            np.testing.assert_allclose(q[arm], p[arm], atol=1e-4)
+        # arm along the a1 axis: a1 and a3 mix) and where the other shoulder branch is
+        # outside the limits, the angles are unique (up to whole turns: the recorded
+        # limits let a3 span more than one).
+        if a4 < 170.0 and abs(abs(a2) - 90.0) > 10.0 and not _other_branch_admissible(p[arm]):
+            np.testing.assert_allclose(np.angle(np.exp(1j * (q[arm] - p[arm]))), 0.0, atol=1e-4)
 
 
 def test_humeral_rotation_past_180_degrees_is_recovered():
     # At a1 = 160 deg and a2 at its upper bound, (15c) lets a3 reach 185.7 deg:
     # the closed-form seed must not wrap it to -174.3 deg, outside the limits.
-    p = _configuration([0.0, 0.0, 0.0], 90.0, [0.5, 0.5, 0.5, 0.5], [1.0, 1.0, 1.0, 0.5])
+    model = HumanModel(limits=HumanLimits(arm_limits="paper"))
+    p = _configuration([0.0, 0.0, 0.0], 90.0, [0.5, 0.5, 0.5, 0.5], [1.0, 1.0, 1.0, 0.5],
+                       model.limits.arm)
     assert np.degrees(p[10]) > 180.0
-    q, residual = fit_configuration(MODEL, MODEL.keypoints(p))
+    q, residual = fit_configuration(model, model.keypoints(p))
     assert residual < 1e-6
     np.testing.assert_allclose(q[8:12], p[8:12], atol=1e-4)
 

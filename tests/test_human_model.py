@@ -7,8 +7,12 @@ from hypothesis import strategies as st
 
 from hrc_drake.human import KEYPOINTS, LIMBS, BodyDimensions, HumanLimits, HumanModel
 from hrc_drake.human.limits import (
+    ARM_LIMITS,
+    PAPER_ARM_LIMITS,
+    RECORDED_ARM_LIMITS,
     alpha2_bounds_deg,
     alpha3_bounds_deg,
+    arm_violation_deg,
     is_admissible,
     project_to_limits,
     reachable_intervals,
@@ -147,45 +151,117 @@ def test_default_rates_imply_iso_13855_hand_speed():
 
 
 def test_limits_exactly_as_printed():
+    arm = PAPER_ARM_LIMITS
     p = neutral()
-    assert is_admissible(p)
+    assert is_admissible(p, arm=arm)
     p[4] = np.radians(-9.5)
-    assert not is_admissible(p)
+    assert not is_admissible(p, arm=arm)
     p[4] = np.radians(30)
     p[5] = np.radians(-43 + 10 - 0.5)  # below (15b)'s lower bound at a1 = 30
-    assert not is_admissible(p)
+    assert not is_admissible(p, arm=arm)
     p[5] = np.radians(-43 + 10 + 0.5)
-    assert is_admissible(p)
+    assert is_admissible(p, arm=arm)
     lo3, hi3 = alpha3_bounds_deg(30, -32.5)
     assert lo3 == pytest.approx(-90 + 70 / 3 + 32.5 / 9 - 2 * 30 * 32.5 / 810)
+    assert arm.alpha3_bounds_deg(30, -32.5) == pytest.approx((lo3, hi3))
+    assert arm.alpha2_bounds_deg(30) == pytest.approx(alpha2_bounds_deg(30))
     p[6] = np.radians(hi3 + 0.1)
-    assert not is_admissible(p)
+    assert not is_admissible(p, arm=arm)
     p[6] = np.radians(hi3 - 0.1)
-    assert is_admissible(p)
+    assert is_admissible(p, arm=arm)
     p[7] = np.radians(19.9)
-    assert not is_admissible(p)
+    assert not is_admissible(p, arm=arm)
     p[7] = np.radians(20)
     p[3] = np.radians(90.1)
-    assert not is_admissible(p)
+    assert not is_admissible(p, arm=arm)
 
 
+def test_recorded_limits_are_the_paper_s_widened():
+    arm = RECORDED_ARM_LIMITS
+    assert arm.alpha1 == (-21.0, 173.0) and arm.alpha4 == PAPER_ARM_LIMITS.alpha4
+    assert arm.alpha2_bounds_deg(30) == pytest.approx((-33.0, 158.0))
+    lo3, hi3 = alpha3_bounds_deg(30, -32.5)
+    bound = max(hi3, -lo3)
+    assert arm.alpha3_bounds_deg(30, -32.5) == pytest.approx((-bound, bound))
+    assert HumanLimits().arm is arm and HumanLimits(arm_limits="paper").arm is PAPER_ARM_LIMITS
+    with pytest.raises(ValueError, match="human.limits.arm_limits"):
+        HumanLimits(arm_limits="loose").validate()
+    p = neutral()
+    p[4:8] = np.radians([165.0, 30.0, -110.0, 150.0])  # over the head, rotated out (CMU 14_07)
+    assert not is_admissible(p, arm=PAPER_ARM_LIMITS) and is_admissible(p)
+    assert HumanModel(limits=HumanLimits(arm_limits="paper")).is_admissible(p) is False
+
+
+@settings(deadline=None, max_examples=200)
+@given(st.lists(st.floats(0, 1), min_size=4, max_size=4))
+def test_recorded_limits_contain_the_paper_s(fractions):
+    """Whatever (15) admits, the recorded limits admit: nothing the paper allows is cut."""
+    arm = PAPER_ARM_LIMITS
+    a1 = arm.alpha1[0] + fractions[0] * (arm.alpha1[1] - arm.alpha1[0])
+    lo2, hi2 = arm.alpha2_bounds_deg(a1)
+    a2 = lo2 + fractions[1] * (hi2 - lo2)
+    lo3, hi3 = arm.alpha3_bounds_deg(a1, a2)
+    a3 = lo3 + fractions[2] * (hi3 - lo3)
+    a4 = arm.alpha4[0] + fractions[3] * (arm.alpha4[1] - arm.alpha4[0])
+    assert arm_violation_deg([a1, a2, a3, a4], arm) <= 1e-9
+    assert arm_violation_deg([a1, a2, a3, a4], RECORDED_ARM_LIMITS) <= 1e-9
+
+
+@pytest.mark.parametrize("name", sorted(ARM_LIMITS))
 @settings(deadline=None, max_examples=60)
-@given(st.lists(st.floats(-4, 4), min_size=12, max_size=12))
-def test_projection_is_admissible_and_idempotent(values):
-    projected = project_to_limits(np.array(values))
-    assert is_admissible(projected)
-    np.testing.assert_allclose(project_to_limits(projected), projected)
+@given(values=st.lists(st.floats(-4, 4), min_size=12, max_size=12))
+def test_projection_is_admissible_and_idempotent(name, values):
+    arm = ARM_LIMITS[name]
+    projected = project_to_limits(np.array(values), arm)
+    assert is_admissible(projected, arm=arm)
+    np.testing.assert_allclose(project_to_limits(projected, arm), projected)
     np.testing.assert_array_equal(projected[:3], values[:3])
 
 
-def test_coupled_bounds_never_cross_inside_15a():
-    a1 = np.linspace(-9, 160, 200)
-    lo2, hi2 = alpha2_bounds_deg(a1)
+@pytest.mark.parametrize("name", sorted(ARM_LIMITS))
+def test_coupled_bounds_never_cross_inside_15a(name):
+    arm = ARM_LIMITS[name]
+    a1 = np.linspace(*arm.alpha1, 400)
+    lo2, hi2 = arm.alpha2_bounds_deg(a1)
     assert np.all(hi2 > lo2)
-    a1g, a2g = np.meshgrid(a1, np.linspace(0, 1, 50))
+    a1g, a2g = np.meshgrid(a1, np.linspace(0, 1, 100))
     a2g = lo2 + a2g * (hi2 - lo2)
-    lo3, hi3 = alpha3_bounds_deg(a1g, a2g)
+    lo3, hi3 = arm.alpha3_bounds_deg(a1g, a2g)
     assert np.all(hi3 > lo3)
+
+
+@pytest.mark.parametrize("name", sorted(ARM_LIMITS))
+@settings(deadline=None, max_examples=150)
+@given(start=st.lists(st.floats(0, 1), min_size=4, max_size=4),
+       target=st.lists(st.floats(0, 1), min_size=4, max_size=4),
+       horizon=st.floats(0, 1.5))
+def test_every_admissible_arm_within_reach_is_in_the_intervals(name, start, target, horizon):
+    """Any two configurations inside the arm limits whose angles differ by at most
+    ``rate * horizon``: the second lies in the first one's intervals."""
+    limits = HumanLimits(arm_limits=name)
+    arm = limits.arm
+
+    def angles(fractions):
+        a1 = arm.alpha1[0] + fractions[0] * (arm.alpha1[1] - arm.alpha1[0])
+        lo2, hi2 = arm.alpha2_bounds_deg(a1)
+        a2 = lo2 + fractions[1] * (hi2 - lo2)
+        lo3, hi3 = arm.alpha3_bounds_deg(a1, a2)
+        a3 = lo3 + fractions[2] * (hi3 - lo3)
+        return np.radians([a1, a2, a3, arm.alpha4[0] + fractions[3] * (arm.alpha4[1] - 20.0)])
+
+    p, q = neutral(), neutral()
+    p[4:8] = p[8:12] = angles(start)
+    reach = limits.rates()[4:8] * horizon
+    # the target pulled towards the start until it is within reach (still admissible:
+    # the fractions are interpolated, so a1, a2, a3, a4 stay within their bounds)
+    for w in np.linspace(1.0, 0.0, 21):
+        mixed = angles((1 - w) * np.array(start) + w * np.array(target))
+        if np.all(np.abs(mixed - p[4:8]) <= reach + 1e-12):
+            break
+    q[4:8] = q[8:12] = mixed
+    assert is_admissible(q, 1e-9, arm)
+    intervals = reachable_intervals(p, horizon, limits)
+    assert np.all(intervals[4:, 0] - 1e-12 <= q[4:]) and np.all(q[4:] <= intervals[4:, 1] + 1e-12)
 
 
 @settings(deadline=None, max_examples=60)

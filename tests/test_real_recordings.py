@@ -9,17 +9,14 @@ from hrc_drake.human import BodyCalibration, HumanModel, fit_keypoints, predict_
 from hrc_drake.human.base_motion import BaseMotion
 from hrc_drake.human.bodies import ModelCache
 from hrc_drake.human.fit import IGNORED_KEYPOINTS
+from hrc_drake.human.limits import PAPER_ARM_LIMITS, RECORDED_ARM_LIMITS, arm_violation_deg
 from hrc_drake.human.occupancy import predict_occupancy_slices
 from hrc_drake.systems.live_pose_source import LiveHumanPoseSource, LivePoseConfig, _Tracks
+from hrc_drake.tracking.arm_poses import unconstrained_arm_poses
 from hrc_drake.tracking.frames import SkeletonFrame
 from hrc_drake.tracking.real_recordings import REAL_RECORDINGS, real_recording
 
 CLIPS = sorted(REAL_RECORDINGS)
-WITHIN_THE_ARM_LIMITS = ("turn", "walk")
-"""Clips whose arm poses the model's coupled limits (15a)-(15d) admit: a calibrated fit within
-4 cm at the median. In "reach" the arms are raised over the head with the elbows bent, which
-the limits exclude: the best admissible fit is 4.1 cm off at the median (2.0 cm with the arm
-limits lifted, measured), and that error grows the occupancy's margin (the containment test)."""
 HORIZON = 0.6
 """Stopping time 0.5 s plus latency and period, as the predictor uses it."""
 
@@ -69,16 +66,30 @@ def test_the_calibrated_fit_explains_real_keypoints(name, monkeypatch):
         assert model.is_admissible(fit.configuration)
         previous = fit.configuration
         residuals.append(fit.residual)
-    assert max(residuals) < 0.1
-    if name in WITHIN_THE_ARM_LIMITS:
-        assert np.median(residuals) <= 0.04
-    else:
-        # What is left is the model's, not the tracker's: a cold search with no bound
-        # on its work (every seed of the grid) does no better.
-        monkeypatch.setattr(fit_module, "FIT_EVALUATIONS", 100_000)
-        searched = [fit_keypoints(model, keypoints, None, 0.15).residual
-                    for keypoints in recording.frames]
-        assert np.median(residuals) <= np.median(searched) + 1e-3
+    assert max(residuals) < 0.06
+    assert np.median(residuals) <= 0.04
+    # What is left is the model's, not the tracker's: a cold search with no bound on its
+    # work (every seed of the grid) does no better.
+    monkeypatch.setattr(fit_module, "FIT_EVALUATIONS", 100_000)
+    searched = [fit_keypoints(model, keypoints, None, 0.15).residual
+                for keypoints in recording.frames]
+    assert np.median(residuals) <= np.median(searched) + 1e-3
+
+
+@pytest.mark.parametrize("name", CLIPS)
+def test_the_arm_limits_contain_every_recorded_arm_pose(name):
+    """The arms fitted without limits lie inside the recorded limits (the default) in every
+    frame; the reach's lie far outside the paper's (15c) read with the model's sign."""
+    recording = real_recording(name)
+    for arm in (RECORDED_ARM_LIMITS, PAPER_ARM_LIMITS):
+        poses = unconstrained_arm_poses(recording, arm)
+        assert len(poses) == 2 * len(recording.frames)
+        assert np.median([pose.residual for pose in poses]) < 0.02
+        excess = max(arm_violation_deg(pose.alpha_deg, arm) for pose in poses)
+        if arm is RECORDED_ARM_LIMITS or name != "reach":
+            assert excess == 0.0
+        else:
+            assert excess > 100.0
 
 
 def _run_live(recording, config, perturb=None):

@@ -16,7 +16,7 @@ from hrc_drake.human.geometry import (
     sphere_directions,
     triangle_adjacency,
 )
-from hrc_drake.human.limits import reachable_intervals
+from hrc_drake.human.limits import HumanLimits, reachable_intervals
 from hrc_drake.human.reach import arc_displacement
 from hrc_drake.human.sweep import (
     _prism,
@@ -327,16 +327,18 @@ def test_fitted_vertices_contain_any_set_and_are_the_fixed_normal_polytope(seed,
 
 
 @settings(deadline=None, max_examples=40)
-@given(seed=st.integers(0, 2**32 - 1), outside=st.booleans())
-def test_reachable_intervals_batch_is_the_model_s(seed, outside):
+@given(seed=st.integers(0, 2**32 - 1), outside=st.booleans(),
+       arm_limits=st.sampled_from(["recorded", "paper"]))
+def test_reachable_intervals_batch_is_the_model_s(seed, outside, arm_limits):
     rng = np.random.default_rng(seed)
     p = rng.normal(size=12)
     p[4:] = np.radians(rng.uniform(-20, 190, 8)) if outside else np.radians(
         rng.uniform([-9, -30, -40, 30] * 2, [150, 120, 40, 180] * 2))
     horizons = np.sort(rng.uniform(0, 1.5, 5))
-    model = HumanModel()
+    model = HumanModel(limits=HumanLimits(arm_limits=arm_limits))
     out = np.empty((5, 12, 2))
-    reachable_intervals_batch(p, horizons, model.limits.rates(), out)
+    reachable_intervals_batch(p, horizons, model.limits.rates(), model.limits.arm.kernel_arrays(),
+                              out)
     for k, horizon in enumerate(horizons):
         np.testing.assert_array_equal(out[k], reachable_intervals(p, horizon, model.limits))
 

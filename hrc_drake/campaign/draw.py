@@ -32,13 +32,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
 from hrc_drake.campaign.spec import CampaignSpec
-from hrc_drake.human.limits import (
-    ALPHA1_LIMITS_DEG,
-    ALPHA4_LIMITS_DEG,
-    RHO_LIMITS_DEG,
-    alpha2_bounds_deg,
-    alpha3_bounds_deg,
-)
+from hrc_drake.human.limits import RHO_LIMITS_DEG
 from hrc_drake.human.model import HumanModel
 from hrc_drake.scenario import (
     HumanScript,
@@ -160,11 +154,12 @@ def _arm_target(rng, model: HumanModel, xy_theta, current_deg) -> np.ndarray:
     moves; ``current`` itself if no such target turns up in ``TARGET_TRIES``."""
     for _ in range(TARGET_TRIES):
         target = [_uniform(rng, RHO_LIMITS_DEG)]
+        limits = model.limits.arm
         for _arm in range(2):
-            a1 = _uniform(rng, ALPHA1_LIMITS_DEG)
-            a2 = _uniform(rng, alpha2_bounds_deg(a1))
-            a3 = _uniform(rng, alpha3_bounds_deg(a1, a2))
-            a4 = _uniform(rng, ALPHA4_LIMITS_DEG)
+            a1 = _uniform(rng, limits.alpha1)
+            a2 = _uniform(rng, limits.alpha2_bounds_deg(a1))
+            a3 = _uniform(rng, limits.alpha3_bounds_deg(a1, a2))
+            a4 = _uniform(rng, limits.alpha4)
             target += [a1, a2, a3, a4]
         target = np.round(target, ANGLE_DIGITS)
         if (_admissible_path(model, xy_theta, current_deg, target)

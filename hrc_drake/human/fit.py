@@ -56,13 +56,11 @@ from hrc_drake.human.least_squares import LSQ_RELATIVE_DECREASE as LSQ_RELATIVE_
 from hrc_drake.human.least_squares import LSQ_TOLERANCE as LSQ_TOLERANCE
 from hrc_drake.human.least_squares import _Budget, _least_squares_box
 from hrc_drake.human.limits import (
-    ALPHA1_LIMITS_DEG,
     ARM_OFFSETS,
     RHO,
     RHO_LIMITS_DEG,
     THETA,
-    alpha2_bounds_deg,
-    alpha3_bounds_deg,
+    ArmLimits,
 )
 from hrc_drake.human.poses import CONFIGURATION_SIZE
 
@@ -205,7 +203,7 @@ def _fit_torso(model, points: dict, start: np.ndarray, budget: _Budget) -> np.nd
     return torso
 
 
-def _arm_closed_form(upper: np.ndarray, forearm) -> list:
+def _arm_closed_form(upper: np.ndarray, forearm, arm: ArmLimits) -> list:
     """Arm angles (both shoulder branches) from the upper arm and forearm directions.
 
     Directions in the shoulder frame of :class:`_ArmChain`, where the upper
@@ -234,12 +232,13 @@ def _arm_closed_form(upper: np.ndarray, forearm) -> list:
             fx, fy, fz = fx / norm_local, fy / norm_local, fz / norm_local
             a4 = math.acos(min(max(fz, -1.0), 1.0))
             a3 = math.atan2(fy, fx) if math.hypot(fx, fy) > 1e-9 else 0.0
-        seeds.append(_turn_into_limits(np.array([a1, a2, a3, a4])))
+        seeds.append(_turn_into_limits(np.array([a1, a2, a3, a4]), arm))
     return seeds
 
 
-def _turn_into_limits(alpha: np.ndarray) -> np.ndarray:
-    """``alpha`` (4,) with a1, a2, a3 moved by whole turns to lie in (or nearest) their bounds.
+def _turn_into_limits(alpha: np.ndarray, arm: ArmLimits) -> np.ndarray:
+    """``alpha`` (4,) with a1, a2, a3 moved by whole turns to lie in (or nearest) their
+    bounds in ``arm``.
 
     The limits of a3 reach past 180 deg (up to 186 deg at a1 = 160 deg), so
     an angle wrapped into (-180, 180] deg can be the right pose outside them.
@@ -250,9 +249,9 @@ def _turn_into_limits(alpha: np.ndarray) -> np.ndarray:
         candidates = (value - 360.0, value, value + 360.0)
         return min(candidates, key=lambda c: max(low - c, 0.0) + max(c - high, 0.0))
 
-    a1 = nearest(degrees[0], *ALPHA1_LIMITS_DEG)
-    a2 = nearest(degrees[1], *alpha2_bounds_deg(a1))
-    a3 = nearest(degrees[2], *alpha3_bounds_deg(a1, a2))
+    a1 = nearest(degrees[0], *arm.alpha1)
+    a2 = nearest(degrees[1], *arm.alpha2_bounds_deg(a1))
+    a3 = nearest(degrees[2], *arm.alpha3_bounds_deg(a1, a2))
     return np.radians([a1, a2, a3, degrees[3]])
 
 
@@ -262,6 +261,7 @@ class _ArmProblem:
     def __init__(self, model, side: str, names: tuple, shoulder, torso_rotation, points):
         self.side = side
         self.names = names
+        self.arm = model.limits.arm
         self.chain = _arm_chain(model, side, names)
         targets = (np.array([points[name] for name in names]) - shoulder) @ torso_rotation
         self.targets = targets * self.chain.mirror
@@ -269,21 +269,22 @@ class _ArmProblem:
 
     def residuals(self, u_batch: np.ndarray) -> np.ndarray:
         """Residuals (N, 3k) for limit coordinates (N, 4)."""
-        return self.chain(_unit_to_angles(u_batch)).reshape(len(u_batch), -1) - self.flat_targets
+        angles = _unit_to_angles(u_batch, self.arm)
+        return self.chain(angles).reshape(len(u_batch), -1) - self.flat_targets
 
 
 def _refine_arms(problems: list, starts: list, budget: _Budget) -> list:
     """Several arms refined together (one least squares, block by block): [(u, cost)]."""
     count = len(problems)
     sizes = np.cumsum([0] + [problem.flat_targets.size for problem in problems])
-    chain = problems[0].chain
+    chain, arm = problems[0].chain, problems[0].arm
     if all(problem.chain.same_points(chain) for problem in problems):
         # The same keypoints on each arm: in their shoulder frames the arms
         # are one chain, evaluated for all arms at once.
         targets = np.concatenate([problem.flat_targets for problem in problems])
 
         def residuals(u_batch):
-            angles = _unit_to_angles(u_batch.reshape(len(u_batch) * count, 4))
+            angles = _unit_to_angles(u_batch.reshape(len(u_batch) * count, 4), arm)
             return chain(angles).reshape(len(u_batch), -1) - targets
 
     else:
@@ -311,10 +312,11 @@ def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget,
     if problem.names[0].startswith("elbow"):
         targets = problem.targets
         forearm = targets[-1] - targets[0] if len(targets) > 1 else None
-        for alpha in _arm_closed_form(targets[0], forearm):
+        for alpha in _arm_closed_form(targets[0], forearm, problem.arm):
             if best_u is not None and budget.left <= 0:
                 break
-            [(u, cost)] = _refine_arms([problem], [arm_unit_from_angles(alpha)], budget)
+            start = arm_unit_from_angles(alpha, problem.arm)
+            [(u, cost)] = _refine_arms([problem], [start], budget)
             if cost < best_cost:
                 best_u, best_cost = u, cost
             if best_cost < exact:
@@ -362,7 +364,8 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
         return p, problems
     if initial is not None:  # tracking: the previous fit is almost always the right basin
         starts = [
-            arm_unit_from_angles(initial[ARM_OFFSETS[problem.side] :][:4]) for problem in problems
+            arm_unit_from_angles(initial[ARM_OFFSETS[problem.side] :][:4], problem.arm)
+            for problem in problems
         ]
         fits = _refine_arms(problems, starts, budget)
     else:
@@ -373,7 +376,7 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
         if arm_cost > len(problem.names) * refit**2:
             u, arm_cost = _search_arm(problem, u, arm_cost, budget, grid=initial is None)
         offset = ARM_OFFSETS[problem.side]
-        p[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
+        p[offset : offset + 4] = _unit_to_angles(u[None], problem.arm)[:, 0]
     return p, problems
 
 
@@ -454,11 +457,11 @@ def _refit_without(model, rest: dict, p: np.ndarray, left_out: str) -> tuple[np.
     offset = ARM_OFFSETS[side]
     for problem in problems:
         if problem.side == side:
-            start = arm_unit_from_angles(p[offset : offset + 4])
+            start = arm_unit_from_angles(p[offset : offset + 4], problem.arm)
             [(u, cost)] = _refine_arms([problem], [start], budget)
             if cost > len(problem.names) * ARM_TRACKED_REFIT_RMS**2:
                 u, cost = _search_arm(problem, u, cost, budget, grid=False)
-            refit[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
+            refit[offset : offset + 4] = _unit_to_angles(u[None], problem.arm)[:, 0]
     refit = model.project_to_limits(refit)
     errors = _keypoint_errors(model, rest, refit, problems)
     return refit, float(np.sqrt(np.mean(np.square(list(errors.values())))))

@@ -6,8 +6,9 @@ frame as a function of its four angles; both are compiled (numba) and
 vectorised over a batch, and both are checked against the model's own
 (``HumanModel.chains``, ``HumanModel.local_keypoints``) when built, so they are
 the model's geometry. The arm's angles are reached through limit coordinates
-``u in [0, 1]^4`` that follow the coupled limits (15a)-(15d), taken from
-:mod:`hrc_drake.human.limits` and checked there: every candidate is admissible.
+``u in [0, 1]^4`` that follow the model's coupled arm limits
+(:class:`hrc_drake.human.limits.ArmLimits`, read from their own coefficients):
+every candidate is admissible.
 """
 
 from functools import lru_cache
@@ -16,12 +17,12 @@ import numpy as np
 from numba import njit
 
 from hrc_drake.human.limits import (
-    ALPHA1_LIMITS_DEG,
     ALPHA4_LIMITS_DEG,
     ARM_OFFSETS,
+    RECORDED_ARM_LIMITS,
     RHO,
-    alpha2_bounds_deg,
-    alpha3_bounds_deg,
+    ArmLimits,
+    rotation_bounds,
 )
 from hrc_drake.human.poses import CONFIGURATION_SIZE
 
@@ -182,49 +183,19 @@ def _arm_chain(model, side: str, names: tuple) -> _ArmChain:
     return _ArmChain(model, side, names)
 
 
-def _bilinear_bounds() -> np.ndarray:
-    """The coupled bounds (15b)-(15c) as ``c0 + c1 a1 + c2 a2 + c3 a1 a2`` (degrees), rows
-    low a2, high a2, low a3, high a3: taken from :mod:`hrc_drake.human.limits` at four corners
-    and checked there on a grid, so the compiled coordinates below are the limits' own."""
-    functions = (
-        lambda a1, a2: alpha2_bounds_deg(a1)[0],
-        lambda a1, a2: alpha2_bounds_deg(a1)[1],
-        lambda a1, a2: alpha3_bounds_deg(a1, a2)[0],
-        lambda a1, a2: alpha3_bounds_deg(a1, a2)[1],
-    )
-    coefficients = []
-    grid = np.linspace(-200.0, 200.0, 9)
-    a1, a2 = np.meshgrid(grid, grid)
-    for bound in functions:
-        f00, f10, f01, f11 = (float(bound(x, y)) for x, y in ((0, 0), (1, 0), (0, 1), (1, 1)))
-        c = np.array([f00, f10 - f00, f01 - f00, f11 - f10 - f01 + f00])
-        if not np.allclose(c[0] + c[1] * a1 + c[2] * a2 + c[3] * a1 * a2, bound(a1, a2), atol=1e-9):
-            raise ValueError("the fit's limit coordinates need the bounds (15b)-(15c) bilinear")
-        coefficients.append(c)
-    return np.array(coefficients)
-
-
-_ARM_BOUNDS = _bilinear_bounds()
-
-
-_ARM_RANGES = np.array([ALPHA1_LIMITS_DEG, ALPHA4_LIMITS_DEG], dtype=float)
-
-
 @njit(cache=True)
-def _angles_from_unit(u, ranges, bounds):
+def _angles_from_unit(u, arm):
     """Arm angles (4, N) in radians from limit coordinates u (N, 4), compiled (see
-    :func:`_unit_to_angles`); ``ranges``: a1's and a4's limits; ``bounds``: the coupled
-    ones, :func:`_bilinear_bounds`."""
+    :func:`_unit_to_angles`); ``arm``: the limits' :meth:`ArmLimits.kernel_arrays`."""
     out = np.empty((4, u.shape[0]))
     for n in range(u.shape[0]):
-        a1 = ranges[0, 0] + u[n, 0] * (ranges[0, 1] - ranges[0, 0])
-        low = bounds[0, 0] + bounds[0, 1] * a1
-        high = bounds[1, 0] + bounds[1, 1] * a1
+        a1 = arm[0, 0] + u[n, 0] * (arm[0, 1] - arm[0, 0])
+        low = arm[2, 0] + arm[2, 1] * a1
+        high = arm[3, 0] + arm[3, 1] * a1
         a2 = low + u[n, 1] * (high - low)
-        low = bounds[2, 0] + bounds[2, 1] * a1 + bounds[2, 2] * a2 + bounds[2, 3] * a1 * a2
-        high = bounds[3, 0] + bounds[3, 1] * a1 + bounds[3, 2] * a2 + bounds[3, 3] * a1 * a2
+        low, high = rotation_bounds(a1, a2, arm)
         a3 = low + u[n, 2] * (high - low)
-        a4 = ranges[1, 0] + u[n, 3] * (ranges[1, 1] - ranges[1, 0])
+        a4 = arm[1, 0] + u[n, 3] * (arm[1, 1] - arm[1, 0])
         out[0, n] = np.radians(a1)
         out[1, n] = np.radians(a2)
         out[2, n] = np.radians(a3)
@@ -232,31 +203,32 @@ def _angles_from_unit(u, ranges, bounds):
     return out
 
 
-def _unit_to_angles(u: np.ndarray) -> np.ndarray:
+def _unit_to_angles(u: np.ndarray, arm: ArmLimits) -> np.ndarray:
     """Arm angles (4, N) in radians from limit coordinates u (N, 4): a1 between its bounds,
-    a2 between its bounds at that a1, a3 between its bounds at (a1, a2), a4 between its bounds."""
-    return _angles_from_unit(np.ascontiguousarray(u, dtype=float), _ARM_RANGES, _ARM_BOUNDS)
+    a2 between its bounds at that a1, a3 between its bounds at (a1, a2), a4 between its bounds
+    (of the arm limits ``arm``)."""
+    return _angles_from_unit(np.ascontiguousarray(u, dtype=float), arm.kernel_arrays())
 
 
-def arm_angles_from_unit(u: np.ndarray) -> np.ndarray:
-    """Arm angles (N, 4) in radians from limit coordinates u (N, 4) in [0, 1]."""
-    return _unit_to_angles(np.atleast_2d(np.asarray(u, dtype=float))).T
+def arm_angles_from_unit(u: np.ndarray, arm: ArmLimits = RECORDED_ARM_LIMITS) -> np.ndarray:
+    """Arm angles (N, 4) in radians from limit coordinates u (N, 4) in [0, 1] of ``arm``."""
+    return _unit_to_angles(np.atleast_2d(np.asarray(u, dtype=float)), arm).T
 
 
-def arm_unit_from_angles(alpha: np.ndarray) -> np.ndarray:
+def arm_unit_from_angles(alpha: np.ndarray, arm: ArmLimits = RECORDED_ARM_LIMITS) -> np.ndarray:
     """The inverse of :func:`arm_angles_from_unit` for one arm (4,), clipped into [0, 1]."""
     a1, a2, a3, a4 = (float(value) for value in np.degrees(alpha))
 
     def unit(value, low, high):
         return min(max((value - float(low)) / (float(high) - float(low)), 0.0), 1.0)
 
-    u1 = unit(a1, *ALPHA1_LIMITS_DEG)
-    a1 = ALPHA1_LIMITS_DEG[0] + u1 * (ALPHA1_LIMITS_DEG[1] - ALPHA1_LIMITS_DEG[0])
-    lo2, hi2 = alpha2_bounds_deg(a1)
+    u1 = unit(a1, *arm.alpha1)
+    a1 = arm.alpha1[0] + u1 * (arm.alpha1[1] - arm.alpha1[0])
+    lo2, hi2 = arm.alpha2_bounds_deg(a1)
     u2 = unit(a2, lo2, hi2)
     a2 = float(lo2) + u2 * float(hi2 - lo2)
-    u3 = unit(a3, *alpha3_bounds_deg(a1, a2))
-    u4 = unit(a4, *ALPHA4_LIMITS_DEG)
+    u3 = unit(a3, *arm.alpha3_bounds_deg(a1, a2))
+    u4 = unit(a4, *arm.alpha4)
     return np.array([u1, u2, u3, u4])
 
 

@@ -13,6 +13,30 @@ convert radians to degrees and back):
 The meaning of each angle (which axis, which sign) is fixed by
 :mod:`hrc_drake.human.model`.
 
+Two sets of arm limits (``HumanLimits.arm_limits``, :data:`ARM_LIMITS`):
+
+- ``paper``: (15a)-(15d) as printed, a3 read with the model's sign (internal
+  rotation positive).
+- ``recorded`` (the default): (15) widened to contain the arm poses of real
+  people (the shipped CMU recordings, ``models/recordings/real``), measured by
+  ``benchmarks/bench_arm_limits.py`` (the arms fitted without limits, the
+  torso from the calibrated fit). Walk and turn lie inside (15). In the reach
+  (CMU 14_07: arms raised over the head, elbows bent) the humerus is rotated
+  externally by 90-120 deg at a1 = 130-175 deg, where (15c) read with the
+  model's sign demands internal rotation of +30..+150 deg: 34 of 74 arm-frames
+  127 deg outside (15c), 20 up to 15 deg past (15a)'s 160 deg. Read with the
+  opposite sign (external rotation positive) (15c) holds in every frame: the
+  paper does not state the sign of a3 (its source [22] is not at hand), and
+  the anatomy sides with the recording (an arm raised over the head rotates
+  externally). So ``recorded`` takes (15c) with either sign, ``|a3| <= max(upper,
+  -lower)`` of the printed bounds (the hull of both readings, which contains
+  the paper's); with it, the reach still passes (15a) by up to 4.8 deg above
+  160 and 3.9 below -9 (12 arm-frames) and (15b)'s upper bound by 1.1 deg (2),
+  so those bounds are moved out by the excess plus :data:`RECORDED_MARGIN_DEG`
+  (the fit's angular uncertainty). (15d) holds in every frame and is kept.
+  The recorded limits contain the paper's, so whatever the paper admits stays
+  admissible.
+
 Reachable intervals (eq. 17, with the note in paper-notes.md): each DOF moves
 at most ``rate * horizon`` either way, limited by its joint limits; a coupled
 bound is taken at its most permissive value over the intervals of the DOFs it
@@ -23,8 +47,10 @@ inside its interval: the limits never cut the measured body away.
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from hrc_drake.human.poses import CONFIGURATION_SIZE
 
@@ -45,18 +71,122 @@ def _degrees_in(value):
 
 
 def alpha2_bounds_deg(alpha1_deg):
-    """(15b): bounds on a2 for a given a1 (degrees in, degrees out)."""
+    """(15b) as printed: bounds on a2 for a given a1 (degrees in, degrees out)."""
     alpha1_deg = _degrees_in(alpha1_deg)
     return -43.0 + alpha1_deg / 3.0, 153.0 - alpha1_deg / 6.0
 
 
 def alpha3_bounds_deg(alpha1_deg, alpha2_deg):
-    """(15c): bounds on a3 for given a1, a2 (degrees in, degrees out)."""
+    """(15c) as printed: bounds on a3 for given a1, a2 (degrees in, degrees out)."""
     a1 = _degrees_in(alpha1_deg)
     a2 = _degrees_in(alpha2_deg)
     lower = -90.0 + 7.0 * a1 / 9.0 - a2 / 9.0 + 2.0 * a1 * a2 / 810.0
     upper = 60.0 + 4.0 * a1 / 9.0 - 5.0 * a2 / 9.0 + 5.0 * a1 * a2 / 810.0
     return lower, upper
+
+
+
+@dataclass(frozen=True)
+class ArmLimits:
+    """One set of coupled arm limits of the form of (15), degrees.
+
+    ``alpha1``, ``alpha4``: (low, high); ``alpha2_low``/``alpha2_high``: ``(c0, c1)``,
+    the bound ``c0 + c1 a1``; ``alpha3_low``/``alpha3_high``: ``(c0, c1, c2, c3)``, the
+    bound ``c0 + c1 a1 + c2 a2 + c3 a1 a2``. ``rotation_either_sign``: a3 is bounded
+    by ``|a3| <= max(high, -low)`` instead (both readings of a3's sign).
+    """
+
+    alpha1: tuple
+    alpha2_low: tuple
+    alpha2_high: tuple
+    alpha3_low: tuple
+    alpha3_high: tuple
+    alpha4: tuple
+    rotation_either_sign: bool = False
+
+    def alpha2_bounds_deg(self, alpha1_deg):
+        """Bounds on a2 for a given a1 (degrees in, degrees out)."""
+        a1 = _degrees_in(alpha1_deg)
+        return (self.alpha2_low[0] + self.alpha2_low[1] * a1,
+                self.alpha2_high[0] + self.alpha2_high[1] * a1)
+
+    def alpha3_bounds_deg(self, alpha1_deg, alpha2_deg):
+        """Bounds on a3 for given a1, a2 (degrees in, degrees out)."""
+        a1 = _degrees_in(alpha1_deg)
+        a2 = _degrees_in(alpha2_deg)
+        (l0, l1, l2, l3), (h0, h1, h2, h3) = self.alpha3_low, self.alpha3_high
+        lower = l0 + l1 * a1 + l2 * a2 + l3 * a1 * a2
+        upper = h0 + h1 * a1 + h2 * a2 + h3 * a1 * a2
+        if self.rotation_either_sign:
+            upper = np.maximum(upper, -lower) if isinstance(upper, np.ndarray) else max(
+                upper, -lower)
+            lower = -upper
+        return lower, upper
+
+    def kernel_arrays(self) -> np.ndarray:
+        """The limits as one read-only (7, 4) array for compiled code (built once): rows
+        a1 range, a4 range (low, high, 0, 0), low and high a2 (c0, c1, 0, 0), low and
+        high a3 (c0..c3), then (either_sign, 0, 0, 0); :func:`rotation_bounds` reads it."""
+        return self._kernel
+
+    @cached_property
+    def _kernel(self) -> np.ndarray:
+        rows = [self.alpha1, self.alpha4, self.alpha2_low, self.alpha2_high, self.alpha3_low,
+                self.alpha3_high, (float(self.rotation_either_sign),)]
+        array = np.array([list(row) + [0.0] * (4 - len(row)) for row in rows], dtype=float)
+        array.flags.writeable = False
+        return array
+
+
+@njit(cache=True)
+def rotation_bounds(x, y, arm):
+    """Compiled :meth:`ArmLimits.alpha3_bounds_deg` at (a1, a2) = (x, y) (deg) for the
+    limits' :meth:`ArmLimits.kernel_arrays` ``arm``: the same arithmetic."""
+    low = arm[4, 0] + arm[4, 1] * x + arm[4, 2] * y + arm[4, 3] * x * y
+    high = arm[5, 0] + arm[5, 1] * x + arm[5, 2] * y + arm[5, 3] * x * y
+    if arm[6, 0] > 0.0:
+        high = max(high, -low)
+        low = -high
+    return low, high
+
+
+RECORDED_MARGIN_DEG = 8.0
+"""deg: the margin of the ``recorded`` arm limits past the measured poses, the fit's
+angular uncertainty: the angle the arm keypoints' RMS error of the fit without limits
+subtends at the elbow is 2.7 deg at the median and 7.7 deg at the 95th percentile
+(9.1 at most) over the three clips' 220 arm-frames (``benchmarks/bench_arm_limits.py``);
+the 95th percentile, rounded up."""
+
+
+PAPER_ARM_LIMITS = ArmLimits(
+    alpha1=ALPHA1_LIMITS_DEG,
+    alpha2_low=(-43.0, 1.0 / 3.0),
+    alpha2_high=(153.0, -1.0 / 6.0),
+    alpha3_low=(-90.0, 7.0 / 9.0, -1.0 / 9.0, 2.0 / 810.0),
+    alpha3_high=(60.0, 4.0 / 9.0, -5.0 / 9.0, 5.0 / 810.0),
+    alpha4=ALPHA4_LIMITS_DEG,
+)
+"""(15a)-(15d) as printed."""
+
+
+RECORDED_ARM_LIMITS = ArmLimits(
+    alpha1=(-21.0, 173.0),
+    alpha2_low=PAPER_ARM_LIMITS.alpha2_low,
+    alpha2_high=(163.0, -1.0 / 6.0),
+    alpha3_low=PAPER_ARM_LIMITS.alpha3_low,
+    alpha3_high=PAPER_ARM_LIMITS.alpha3_high,
+    alpha4=ALPHA4_LIMITS_DEG,
+    rotation_either_sign=True,
+)
+"""(15) widened to contain the real recordings' arm poses (module docstring): (15a) by
+the excess measured, 3.9 deg below and 4.8 above, plus :data:`RECORDED_MARGIN_DEG`
+(rounded out to whole degrees), (15b)'s upper bound by 1.1 deg plus the margin (rounded
+up), (15c) with either sign of a3 (the recorded poses 26 deg inside at the closest, so no
+margin is added there); (15b)'s lower bound and (15d), never reached, are the paper's."""
+
+
+ARM_LIMITS = {"recorded": RECORDED_ARM_LIMITS, "paper": PAPER_ARM_LIMITS}
+"""``HumanLimits.arm_limits`` -> the limits; ``recorded`` is the default."""
 
 
 @dataclass
@@ -77,12 +207,17 @@ class HumanLimits:
       default dimensions) at 3.5 * 0.81 = 2.8 m/s and the fingertip at
       3.5 * 0.92 = 3.2 m/s, relative to the body; with walking added the hand
       moves faster still. ``hand_speed_bound`` in the tests checks this.
+
+    ``arm_limits``: which coupled arm limits bound the arms, ``recorded`` (the
+    paper's widened to contain real people's arm poses) or ``paper`` ((15) as
+    printed); module docstring.
     """
 
     v_max: float = 1.6
     omega_max: float = 4.0
     rho_rate_max: float = 2.5
     alpha_rate_max: list[float] = field(default_factory=lambda: [3.5, 3.5, 3.5, 4.0])
+    arm_limits: str = "recorded"
 
     def validate(self, prefix: str = "human.limits") -> None:
         for name in ("v_max", "omega_max", "rho_rate_max"):
@@ -95,6 +230,15 @@ class HumanLimits:
                 f"{prefix}.alpha_rate_max must be 4 finite numbers >= 0, "
                 f"got {self.alpha_rate_max!r}"
             )
+        if self.arm_limits not in ARM_LIMITS:
+            raise ValueError(
+                f"{prefix}.arm_limits must be one of {sorted(ARM_LIMITS)}, got {self.arm_limits!r}"
+            )
+
+    @property
+    def arm(self) -> ArmLimits:
+        """The coupled arm limits ``arm_limits`` names."""
+        return ARM_LIMITS[self.arm_limits]
 
     def rates(self) -> np.ndarray:
         """Maximum rate of every entry of p (12,): v_max for x and y."""
@@ -116,59 +260,56 @@ def check_configuration(p) -> np.ndarray:
     return array
 
 
-def arm_violation_deg(alpha_deg: np.ndarray) -> float:
-    """How far (degrees) one arm's (4,) angles lie outside (15a)-(15d); 0 if inside."""
-    a1, a2, a3, a4 = alpha_deg
-    lo2, hi2 = alpha2_bounds_deg(a1)
-    lo3, hi3 = alpha3_bounds_deg(a1, a2)
-    return float(
-        max(
-            ALPHA1_LIMITS_DEG[0] - a1,
-            a1 - ALPHA1_LIMITS_DEG[1],
-            lo2 - a2,
-            a2 - hi2,
-            lo3 - a3,
-            a3 - hi3,
-            ALPHA4_LIMITS_DEG[0] - a4,
-            a4 - ALPHA4_LIMITS_DEG[1],
-            0.0,
-        )
-    )
+def arm_violations_deg(alpha_deg, arm: ArmLimits = RECORDED_ARM_LIMITS) -> np.ndarray:
+    """How far (degrees) one arm's (4,) angles lie below and above each bound, (8,):
+    (15a) low, high, (15b) low, high, (15c) low, high, (15d) low, high; <= 0 inside."""
+    a1, a2, a3, a4 = (float(value) for value in alpha_deg)
+    lo2, hi2 = arm.alpha2_bounds_deg(a1)
+    lo3, hi3 = arm.alpha3_bounds_deg(a1, a2)
+    return np.array([arm.alpha1[0] - a1, a1 - arm.alpha1[1], lo2 - a2, a2 - hi2, lo3 - a3,
+                     a3 - hi3, arm.alpha4[0] - a4, a4 - arm.alpha4[1]])
 
 
-def is_admissible(p, tolerance: float = 1e-9) -> bool:
-    """Whether ``p`` satisfies (15a)-(15d) for both arms and (16), within ``tolerance`` (rad)."""
+def arm_violation_deg(alpha_deg, arm: ArmLimits = RECORDED_ARM_LIMITS) -> float:
+    """How far (degrees) one arm's (4,) angles lie outside ``arm``; 0 if inside."""
+    return max(float(np.max(arm_violations_deg(alpha_deg, arm))), 0.0)
+
+
+def is_admissible(p, tolerance: float = 1e-9, arm: ArmLimits = RECORDED_ARM_LIMITS) -> bool:
+    """Whether ``p`` satisfies the arm limits ``arm`` for both arms and (16), within
+    ``tolerance`` (rad)."""
     p = check_configuration(p)
     tolerance_deg = np.degrees(tolerance)
     rho_deg = np.degrees(p[RHO])
     if rho_deg < RHO_LIMITS_DEG[0] - tolerance_deg or rho_deg > RHO_LIMITS_DEG[1] + tolerance_deg:
         return False
     return all(
-        arm_violation_deg(np.degrees(p[offset : offset + 4])) <= tolerance_deg
+        arm_violation_deg(np.degrees(p[offset : offset + 4]), arm) <= tolerance_deg
         for offset in ARM_OFFSETS.values()
     )
 
 
-def project_arm_deg(alpha_deg: np.ndarray) -> np.ndarray:
-    """Clamp one arm into (15a)-(15d) in dependency order (a1, then a2 given a1, ...).
+def project_arm_deg(alpha_deg: np.ndarray, arm: ArmLimits = RECORDED_ARM_LIMITS) -> np.ndarray:
+    """Clamp one arm into ``arm`` in dependency order (a1, then a2 given a1, ...).
 
     The coupled region is not a box, so this is a clamp along each DOF given
     the ones before it, not a Euclidean projection: every output is
     admissible (the bounds of (15b) and (15c) never cross inside (15a)).
     """
-    a1 = np.clip(alpha_deg[0], *ALPHA1_LIMITS_DEG)
-    a2 = np.clip(alpha_deg[1], *alpha2_bounds_deg(a1))
-    a3 = np.clip(alpha_deg[2], *alpha3_bounds_deg(a1, a2))
-    a4 = np.clip(alpha_deg[3], *ALPHA4_LIMITS_DEG)
+    a1 = np.clip(alpha_deg[0], *arm.alpha1)
+    a2 = np.clip(alpha_deg[1], *arm.alpha2_bounds_deg(a1))
+    a3 = np.clip(alpha_deg[2], *arm.alpha3_bounds_deg(a1, a2))
+    a4 = np.clip(alpha_deg[3], *arm.alpha4)
     return np.array([a1, a2, a3, a4])
 
 
-def project_to_limits(p) -> np.ndarray:
+def project_to_limits(p, arm: ArmLimits = RECORDED_ARM_LIMITS) -> np.ndarray:
     """An admissible configuration near ``p``: rho and each arm clamped into the limits."""
     p = check_configuration(p).copy()
     p[RHO] = np.radians(np.clip(np.degrees(p[RHO]), *RHO_LIMITS_DEG))
     for offset in ARM_OFFSETS.values():
-        p[offset : offset + 4] = np.radians(project_arm_deg(np.degrees(p[offset : offset + 4])))
+        arm_deg = np.degrees(p[offset : offset + 4])
+        p[offset : offset + 4] = np.radians(project_arm_deg(arm_deg, arm))
     return p
 
 
@@ -179,22 +320,23 @@ def _bounded_interval(value, reach, lower, upper):
     return low, high
 
 
-def _arm_intervals(alpha: list, reach: list) -> list:
+def _arm_intervals(alpha: list, reach: list, arm: ArmLimits) -> list:
     """Intervals (4 pairs) of one arm, radians; the coupled bounds evaluated in degrees.
 
     Plain floats: this runs per body per update, and numpy scalars cost 10x more.
     """
     rad, deg = math.radians, math.degrees
-    a1 = _bounded_interval(alpha[0], reach[0], *map(rad, ALPHA1_LIMITS_DEG))
+    a1 = _bounded_interval(alpha[0], reach[0], *map(rad, arm.alpha1))
     # (15b) is linear in a1: its loosest bounds over [a1] are at the ends.
-    bounds2 = [alpha2_bounds_deg(deg(a)) for a in a1]
+    bounds2 = [arm.alpha2_bounds_deg(deg(a)) for a in a1]
     a2 = _bounded_interval(alpha[1], reach[1], rad(min(b[0] for b in bounds2)),
                            rad(max(b[1] for b in bounds2)))
-    # (15c) is bilinear in (a1, a2): its extremes over the box are at the corners.
-    bounds3 = [alpha3_bounds_deg(deg(x), deg(y)) for x in a1 for y in a2]
+    # (15c) is bilinear in (a1, a2): its extremes over the box are at the corners (with
+    # either sign of a3 too: the extremes of the larger of two bilinear bounds).
+    bounds3 = [arm.alpha3_bounds_deg(deg(x), deg(y)) for x in a1 for y in a2]
     a3 = _bounded_interval(alpha[2], reach[2], rad(min(b[0] for b in bounds3)),
                            rad(max(b[1] for b in bounds3)))
-    a4 = _bounded_interval(alpha[3], reach[3], *map(rad, ALPHA4_LIMITS_DEG))
+    a4 = _bounded_interval(alpha[3], reach[3], *map(rad, arm.alpha4))
     return [a1, a2, a3, a4]
 
 
@@ -203,7 +345,7 @@ def reachable_intervals(p, horizon: float, limits: HumanLimits) -> np.ndarray:
 
     Rows x and y are ``p -/+ v_max * horizon`` (the base polygon is what the
     occupancy uses for the position); theta is unlimited; rho and the arms are
-    limited by (15)-(16) conservatively (module docstring). Every interval
+    limited by ``limits.arm`` and (16) conservatively (module docstring). Every interval
     contains the measured value.
     """
     p = check_configuration(p)
@@ -215,6 +357,6 @@ def reachable_intervals(p, horizon: float, limits: HumanLimits) -> np.ndarray:
     rows.append(_bounded_interval(values[RHO], reach[RHO], *map(math.radians, RHO_LIMITS_DEG)))
     for offset in ARM_OFFSETS.values():
         arm = slice(offset, offset + 4)
-        rows.extend(_arm_intervals(values[arm], reach[arm]))
+        rows.extend(_arm_intervals(values[arm], reach[arm], limits.arm))
     intervals = np.array(rows)
     return intervals

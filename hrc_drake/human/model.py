@@ -353,12 +353,12 @@ class HumanModel:
         return {name: result[name] for name in KEYPOINTS}
 
     def is_admissible(self, p, tolerance: float = 1e-9) -> bool:
-        """Whether ``p`` is inside the joint limits (15a)-(15d) and (16)."""
-        return is_admissible(p, tolerance)
+        """Whether ``p`` is inside the arm limits ``limits.arm`` and (16)."""
+        return is_admissible(p, tolerance, self.limits.arm)
 
     def project_to_limits(self, p) -> np.ndarray:
         """``p`` clamped into the joint limits (see :func:`limits.project_to_limits`)."""
-        return project_to_limits(p)
+        return project_to_limits(p, self.limits.arm)
 
     def reachable_intervals(self, p, horizon: float) -> np.ndarray:
         """Per-DOF intervals (12, 2) reachable within ``horizon`` (eq. 17, limited)."""

@@ -92,7 +92,7 @@ def admissible_motion(model: HumanModel, p0, segments: Sequence[MotionSegment],
             q[3] = min(max(q[3], rho_low), rho_high)
             for offset in (4, 8):
                 arm = slice(offset, offset + 4)
-                clamped = np.radians(project_arm_deg(np.degrees(q[arm])))
+                clamped = np.radians(project_arm_deg(np.degrees(q[arm]), limits.arm))
                 moved = np.all(np.abs(clamped - p[arm]) <= rates[arm] * dt + 1e-12)
                 q[arm] = clamped if moved else p[arm]
             direction = p[2] + (segment.bearing if base_model == "omnidirectional" else 0.0)

@@ -300,8 +300,9 @@ def _predict_body(model, p, horizons, base_model, human, settings,
         vertex_counts = np.empty((times.size, limbs), dtype=np.int64)
         face_counts = np.empty((times.size, limbs), dtype=np.int64)
         predict_slices(
-            p, times, model.limits.rates(), kernel.boxes, kernel.cores, kernel.core_radii,
-            kernel.has_core, kernel.active, kernel.axes, kernel.dofs, kernel.signs,
+            p, times, model.limits.rates(), model.limits.arm.kernel_arrays(), kernel.boxes,
+            kernel.cores, kernel.core_radii, kernel.has_core, kernel.active, kernel.axes,
+            kernel.dofs, kernel.signs,
             kernel.angle_offsets, kernel.offsets, settings.max_arc, settings.arc_tolerance,
             settings.sample_up_to, kernel.capacity, kernel.mesh.directions,
             kernel.mesh.triangles, kernel.mesh.inverses, kernel.mesh.across, kernel.mesh.edges,

@@ -15,10 +15,9 @@ admissible and reachable within the horizon by construction:
 - rho and each arm move on a straight line in joint space from the measured
   ``p`` to the target, at constant rates within their limits; a1 and a4 in
   their intervals, a2 within (15b) at the target's a1, a3 within (15c) at the
-  target's (a1, a2), each also within its rate reach; a target whose (15c)
-  interval is empty, or whose line leaves (15c) on the way (the bounds are
-  bilinear, so the margin is quadratic along the line, checked exactly), is
-  refused;
+  target's (a1, a2) (the model's arm limits, ``limits.arm``), each also within
+  its rate reach; a target whose (15c) interval is empty, or whose line leaves
+  (15c) on the way (:func:`_line_stays_in_15c`), is refused;
 - the base (``unicycle``): three pieces of constant ``0 <= v <= v_max``,
   ``|omega| <= omega_max`` whose durations add up to the horizon, integrated
   exactly (turn on the spot, arcs, straight walks); ``omnidirectional``: a
@@ -34,8 +33,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from hrc_drake.human.limits import (
-    ALPHA1_LIMITS_DEG,
-    ALPHA4_LIMITS_DEG,
     ARM_OFFSETS,
     RHO,
     check_configuration,
@@ -72,35 +69,42 @@ def _rotate_batch(points: np.ndarray, axis: int, angles: np.ndarray) -> None:
     points[:, :, j] = s * pi + c * pj
 
 
-def _alpha2_bounds(a1):
-    return -43.0 + a1 / 3.0, 153.0 - a1 / 6.0
+def _quadratic_minimum(m0, mh, m1):
+    """The minimum over t in [0, 1] of the quadratics (n,) through m0, mh, m1 at 0, 1/2, 1."""
+    c = 2.0 * (m0 + m1 - 2.0 * mh)
+    b = m1 - m0 - c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = np.where(c > 0.0, np.clip(-b / (2.0 * c), 0.0, 1.0), 0.0)
+    inner = m0 + b * vertex + c * vertex**2
+    return np.minimum(np.minimum(m0, m1), inner)
 
 
-def _alpha3_bounds(a1, a2):
-    return (
-        -90.0 + 7.0 * a1 / 9.0 - a2 / 9.0 + 2.0 * a1 * a2 / 810.0,
-        60.0 + 4.0 * a1 / 9.0 - 5.0 * a2 / 9.0 + 5.0 * a1 * a2 / 810.0,
-    )
+def _line_stays_in_15c(start_deg: np.ndarray, end_deg: np.ndarray, arm) -> np.ndarray:
+    """Whether the straight lines (n, 3) of (a1, a2, a3) keep ``arm``'s a3 bounds all the way.
 
+    Each printed bound is bilinear, so its margin is quadratic along the line: exact.
+    With either sign of a3 (``arm.rotation_either_sign``) a bound is the larger of two
+    such bounds, and a line is kept where one of them holds all the way: sufficient,
+    so a valid line may be refused, and the support stays a lower bound.
+    """
+    (l0, l1, l2, l3), (h0, h1, h2, h3) = arm.alpha3_low, arm.alpha3_high
+    values = []
+    for t in (0.0, 0.5, 1.0):
+        a = start_deg + t * (end_deg - start_deg)
+        a1, a2, a3 = a[:, 0], a[:, 1], a[:, 2]
+        low = l0 + l1 * a1 + l2 * a2 + l3 * a1 * a2
+        high = h0 + h1 * a1 + h2 * a2 + h3 * a1 * a2
+        values.append((a3, low, high))
 
-def _line_stays_in_15c(start_deg: np.ndarray, end_deg: np.ndarray) -> np.ndarray:
-    """Whether the straight lines (n, 3) of (a1, a2, a3) keep (15c) all the way (exact)."""
-    ok = np.ones(end_deg.shape[0], dtype=bool)
-    for side in (0, 1):
-        margins = []
-        for t in (0.0, 0.5, 1.0):
-            a = start_deg + t * (end_deg - start_deg)
-            bound = _alpha3_bounds(a[:, 0], a[:, 1])[side]
-            margins.append(a[:, 2] - bound if side == 0 else bound - a[:, 2])
-        m0, mh, m1 = margins
-        # m(t) = m0 + b t + c t^2 through the three values; its minimum over [0, 1].
-        c = 2.0 * (m0 + m1 - 2.0 * mh)
-        b = m1 - m0 - c
-        with np.errstate(divide="ignore", invalid="ignore"):
-            vertex = np.where(c > 0.0, np.clip(-b / (2.0 * c), 0.0, 1.0), 0.0)
-        inner = m0 + b * vertex + c * vertex**2
-        ok &= np.minimum(np.minimum(m0, m1), inner) >= -1e-7
-    return ok
+    def holds(margin_of):
+        return _quadratic_minimum(*(margin_of(*v) for v in values)) >= -1e-7
+
+    if not arm.rotation_either_sign:
+        return holds(lambda a3, low, high: a3 - low) & holds(lambda a3, low, high: high - a3)
+    # |a3| <= max(high, -low), one reading at a time
+    above = holds(lambda a3, low, high: a3 + high) | holds(lambda a3, low, high: a3 - low)
+    below = holds(lambda a3, low, high: high - a3) | holds(lambda a3, low, high: -low - a3)
+    return above & below
 
 
 @dataclass(frozen=True)
@@ -142,25 +146,27 @@ class MotionSpace:
         q = np.empty((u.shape[0], 12))
         valid = np.ones(u.shape[0], dtype=bool)
         q[:, RHO] = intervals[RHO, 0] + u[:, 0] * (intervals[RHO, 1] - intervals[RHO, 0])
+        arm = self.model.limits.arm
         for offset in ARM_OFFSETS.values():
             column = 1 + offset - ARM_OFFSETS["right"]
             start = np.degrees(p[offset : offset + 4])
             width = np.degrees(reach[offset : offset + 4])
-            lo1 = max(start[0] - width[0], ALPHA1_LIMITS_DEG[0])
-            hi1 = min(start[0] + width[0], ALPHA1_LIMITS_DEG[1])
+            lo1 = max(start[0] - width[0], arm.alpha1[0])
+            hi1 = min(start[0] + width[0], arm.alpha1[1])
             a1 = lo1 + u[:, column] * (hi1 - lo1)
-            lo2, hi2 = _alpha2_bounds(a1)
+            lo2, hi2 = arm.alpha2_bounds_deg(a1)
             lo2, hi2 = np.maximum(lo2, start[1] - width[1]), np.minimum(hi2, start[1] + width[1])
             a2 = lo2 + u[:, column + 1] * (hi2 - lo2)
-            lo3, hi3 = _alpha3_bounds(a1, a2)
+            lo3, hi3 = arm.alpha3_bounds_deg(a1, a2)
             lo3, hi3 = np.maximum(lo3, start[2] - width[2]), np.minimum(hi3, start[2] + width[2])
             a3 = lo3 + u[:, column + 2] * (hi3 - lo3)
-            lo4 = max(start[3] - width[3], ALPHA4_LIMITS_DEG[0])
-            hi4 = min(start[3] + width[3], ALPHA4_LIMITS_DEG[1])
+            lo4 = max(start[3] - width[3], arm.alpha4[0])
+            hi4 = min(start[3] + width[3], arm.alpha4[1])
             a4 = lo4 + u[:, column + 3] * (hi4 - lo4)
             target = np.column_stack([a1, a2, a3, a4])
             valid &= (hi1 >= lo1) & (hi2 >= lo2) & (hi3 >= lo3) & (hi4 >= lo4)
-            valid &= _line_stays_in_15c(np.broadcast_to(start[:3], (u.shape[0], 3)), target[:, :3])
+            valid &= _line_stays_in_15c(np.broadcast_to(start[:3], (u.shape[0], 3)),
+                                        target[:, :3], arm)
             q[:, offset : offset + 4] = np.radians(target)
         q[:, :3] = self._base(p, u[:, _BODY_PARAMETERS:])
         return q, valid

@@ -16,6 +16,8 @@ in ``counts`` (L,), so a whole batch of limbs is one call.
 import numpy as np
 from numba import njit
 
+from hrc_drake.human.limits import rotation_bounds
+
 #: Relative outward rounding of supports before vertices are solved from them (the
 #: solve's rounding must never cut the set).
 SUPPORT_ROUNDING = 1e-11
@@ -1021,10 +1023,11 @@ def _bounded(value, reach, lower, upper):
 
 
 @njit(cache=True)
-def reachable_intervals_batch(p, horizons, rates, out) -> None:
+def reachable_intervals_batch(p, horizons, rates, arm, out) -> None:
     """:func:`limits.reachable_intervals` at every horizon (K,) at once, into ``out`` (K, 12, 2).
 
-    The same arithmetic (eq. 17 within (15)-(16), each coupled bound at its most
+    The same arithmetic (eq. 17 within the arm limits ``arm``, the (7, 4) array of
+    :meth:`limits.ArmLimits.kernel_arrays`, and (16), each coupled bound at its most
     permissive over the intervals it depends on), compiled: the prediction needs
     it for every slice of every body at each update.
     """
@@ -1036,31 +1039,34 @@ def reachable_intervals_batch(p, horizons, rates, out) -> None:
             out[k, i, 1] = p[i] + rates[i] * t
         out[k, 3, 0], out[k, 3, 1] = _bounded(p[3], rates[3] * t, -30.0 * rad, 90.0 * rad)
         for offset in (4, 8):
-            a1 = _bounded(p[offset], rates[offset] * t, -9.0 * rad, 160.0 * rad)
-            low2 = min(-43.0 + a1[0] * deg / 3.0, -43.0 + a1[1] * deg / 3.0)
-            high2 = max(153.0 - a1[0] * deg / 6.0, 153.0 - a1[1] * deg / 6.0)
+            a1 = _bounded(p[offset], rates[offset] * t, arm[0, 0] * rad, arm[0, 1] * rad)
+            x0, x1 = a1[0] * deg, a1[1] * deg
+            low2 = min(arm[2, 0] + arm[2, 1] * x0, arm[2, 0] + arm[2, 1] * x1)
+            high2 = max(arm[3, 0] + arm[3, 1] * x0, arm[3, 0] + arm[3, 1] * x1)
             a2 = _bounded(p[offset + 1], rates[offset + 1] * t, low2 * rad, high2 * rad)
             low3, high3 = np.inf, -np.inf
-            for x in (a1[0] * deg, a1[1] * deg):
+            for x in (x0, x1):
                 for y in (a2[0] * deg, a2[1] * deg):
-                    low3 = min(low3, -90.0 + 7.0 * x / 9.0 - y / 9.0 + 2.0 * x * y / 810.0)
-                    high3 = max(high3, 60.0 + 4.0 * x / 9.0 - 5.0 * y / 9.0 + 5.0 * x * y / 810.0)
+                    low, high = rotation_bounds(x, y, arm)
+                    low3 = min(low3, low)
+                    high3 = max(high3, high)
             a3 = _bounded(p[offset + 2], rates[offset + 2] * t, low3 * rad, high3 * rad)
-            a4 = _bounded(p[offset + 3], rates[offset + 3] * t, 20.0 * rad, 180.0 * rad)
+            a4 = _bounded(p[offset + 3], rates[offset + 3] * t, arm[1, 0] * rad, arm[1, 1] * rad)
             for j, pair in enumerate((a1, a2, a3, a4)):
                 out[k, offset + j, 0], out[k, offset + j, 1] = pair
 
 
 @njit(cache=True)
-def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, active, axes, dofs,
-                   signs, angle_offsets, offsets, max_arc, arc_tolerance, sample_up_to, capacity,
-                   mesh_directions, mesh_triangles, mesh_inverses, mesh_across, mesh_edges,
-                   fit_pruning, azimuths, elevations, directions, base_model, turn_cell,
+def predict_slices(p, horizons, rates, arm, boxes, cores, core_radii, has_core, active, axes,
+                   dofs, signs, angle_offsets, offsets, max_arc, arc_tolerance, sample_up_to,
+                   capacity, mesh_directions, mesh_triangles, mesh_inverses, mesh_across,
+                   mesh_edges, fit_pruning, azimuths, elevations, directions, base_model, turn_cell,
                    triangles, inverses, mesh_faces, neighbours, ring_across, ring_edges,
                    fit_above, motion, vertices, faces, vertex_counts, face_counts) -> None:
     """Every limb's polytope at every horizon (K,) > 0 for one body at ``p``, world frame.
 
-    Per horizon: the reachable intervals (:func:`reachable_intervals_batch`); each
+    Per horizon: the reachable intervals (:func:`reachable_intervals_batch`, within the
+    arm limits ``arm``); each
     limb from its box (8 points, ``boxes`` (L, 8, 3)), or, where ``has_core`` and
     one of its joints moves, from the two points and radius of its capsule
     (``cores``, ``core_radii``); swept through its joints below the torso
@@ -1075,7 +1081,7 @@ def predict_slices(p, horizons, rates, boxes, cores, core_radii, has_core, activ
     limbs, levels = boxes.shape[0], active.shape[0]
     count = horizons.shape[0]
     intervals = np.empty((count, 12, 2))
-    reachable_intervals_batch(p, horizons, rates, intervals)
+    reachable_intervals_batch(p, horizons, rates, arm, intervals)
     points = np.empty((limbs, capacity, 3))
     counts = np.empty(limbs, dtype=np.int64)
     radii = np.empty(limbs)
