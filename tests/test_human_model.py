@@ -178,7 +178,7 @@ def test_limits_exactly_as_printed():
 
 def test_recorded_limits_are_the_paper_s_widened():
     arm = RECORDED_ARM_LIMITS
-    assert arm.alpha1 == (-21.0, 173.0) and arm.alpha4 == PAPER_ARM_LIMITS.alpha4
+    assert arm.alpha1 == (-27.0, 173.0) and arm.alpha4 == PAPER_ARM_LIMITS.alpha4
     assert arm.alpha2_bounds_deg(30) == pytest.approx((-33.0, 158.0))
     lo3, hi3 = alpha3_bounds_deg(30, -32.5)
     bound = max(hi3, -lo3)

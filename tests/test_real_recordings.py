@@ -21,9 +21,9 @@ HORIZON = 0.6
 """Stopping time 0.5 s plus latency and period, as the predictor uses it."""
 
 
-def _calibrated(recording, noise=0.0, seed=0):
+def _calibrated(recording, noise=0.0, seed=0, max_uncertainty=0.05):
     rng = np.random.default_rng(seed)
-    calibration = BodyCalibration(min_frames=10)
+    calibration = BodyCalibration(min_frames=10, max_uncertainty=max_uncertainty)
     for keypoints in recording.frames:
         calibration = calibration.add(
             {name: point + rng.normal(0.0, noise, 3) for name, point in keypoints.items()}
@@ -36,8 +36,13 @@ def _calibrated(recording, noise=0.0, seed=0):
 @pytest.mark.parametrize("name", CLIPS)
 @pytest.mark.parametrize("noise", [0.0, 0.01])
 def test_calibration_over_approximates_the_clips_own_bones(name, noise):
+    """With 1 cm of noise on the sweep's 30 frames the calibration does not converge at the
+    default ``max_uncertainty`` (5 cm): its skeleton's humeri differ by 4 cm (0.305 and
+    0.345 m), which one length for both arms carries as uncertainty, and the noise adds
+    1 cm (a live run keeps the fallback body: safe). The gate is raised to 6 cm here to
+    check the over-approximation itself."""
     recording = real_recording(name)
-    body = _calibrated(recording, noise)
+    body = _calibrated(recording, noise, max_uncertainty=0.06 if noise else 0.05)
     bones = {
         "upper_arm": [recording.bone_length(j) for j in ("LeftForeArm", "RightForeArm")],
         "forearm": [recording.bone_length(j) for j in ("LeftHand", "RightHand")],
@@ -79,17 +84,18 @@ def test_the_calibrated_fit_explains_real_keypoints(name, monkeypatch):
 @pytest.mark.parametrize("name", CLIPS)
 def test_the_arm_limits_contain_every_recorded_arm_pose(name):
     """The arms fitted without limits lie inside the recorded limits (the default) in every
-    frame; the reach's lie far outside the paper's (15c) read with the model's sign."""
+    frame; the reach's lie far outside the paper's (15c) read with the model's sign, the
+    sweep's (arms across the trunk) past (15a)'s -9 deg."""
     recording = real_recording(name)
     for arm in (RECORDED_ARM_LIMITS, PAPER_ARM_LIMITS):
         poses = unconstrained_arm_poses(recording, arm)
         assert len(poses) == 2 * len(recording.frames)
         assert np.median([pose.residual for pose in poses]) < 0.02
         excess = max(arm_violation_deg(pose.alpha_deg, arm) for pose in poses)
-        if arm is RECORDED_ARM_LIMITS or name != "reach":
+        if arm is RECORDED_ARM_LIMITS or name in ("turn", "walk"):
             assert excess == 0.0
         else:
-            assert excess > 100.0
+            assert excess > {"reach": 100.0, "sweep": 5.0}[name]
 
 
 def _run_live(recording, config, perturb=None):

@@ -118,6 +118,10 @@ this (m): a real arm is 2-4 cm off the model's (measured on the real recordings)
 wrong basin tens of centimetres."""
 
 
+ARM_AT_BOUND = 1e-6
+"""A limit coordinate this close to 0 or 1 holds its angle at a limit."""
+
+
 FIT_EVALUATIONS = 160
 """Most batched residual evaluations of one whole fit (torso, arms, all seeds): a hard
 bound on the work; a search that runs out keeps the best fit found so far."""
@@ -337,6 +341,23 @@ def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget,
     return best_u, best_cost
 
 
+def _needs_search(problem: _ArmProblem, u, cost: float, tracking: bool) -> bool:
+    """Whether an arm fit is searched again from the closed-form seeds (and, cold, a grid).
+
+    Cold: if it is worse than :data:`ARM_REFIT_RMS`. Tracking: if it is worse than
+    :data:`ARM_TRACKED_REFIT_RMS`, or worse than :data:`ARM_REFIT_RMS` with a shoulder
+    angle (a1, a2, a3) held at a limit: the previous fit's basin has run into a bound,
+    and the pose may be the shoulder's other branch (measured on the real reach, where
+    a tracked arm sat at a1's bound 1 cm worse than the other branch).
+    """
+    count = len(problem.names)
+    if u is None or cost > count * (ARM_TRACKED_REFIT_RMS if tracking else ARM_REFIT_RMS) ** 2:
+        return True
+    if not tracking or cost <= count * ARM_REFIT_RMS**2:
+        return False
+    return bool(np.any(u[:3] <= ARM_AT_BOUND) or np.any(u[:3] >= 1.0 - ARM_AT_BOUND))
+
+
 def _arm_problems(model, points: dict, p: np.ndarray) -> list:
     """The arms with keypoints, moved into their shoulder frames at the torso of ``p``."""
     torso_rotation = _torso_rotation(p[THETA], p[RHO])
@@ -372,8 +393,7 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
         fits = [(None, np.inf)] * len(problems)
     p = p.copy()
     for problem, (u, arm_cost) in zip(problems, fits, strict=True):
-        refit = ARM_REFIT_RMS if initial is None else ARM_TRACKED_REFIT_RMS
-        if arm_cost > len(problem.names) * refit**2:
+        if _needs_search(problem, u, arm_cost, tracking=initial is not None):
             u, arm_cost = _search_arm(problem, u, arm_cost, budget, grid=initial is None)
         offset = ARM_OFFSETS[problem.side]
         p[offset : offset + 4] = _unit_to_angles(u[None], problem.arm)[:, 0]
@@ -459,7 +479,7 @@ def _refit_without(model, rest: dict, p: np.ndarray, left_out: str) -> tuple[np.
         if problem.side == side:
             start = arm_unit_from_angles(p[offset : offset + 4], problem.arm)
             [(u, cost)] = _refine_arms([problem], [start], budget)
-            if cost > len(problem.names) * ARM_TRACKED_REFIT_RMS**2:
+            if _needs_search(problem, u, cost, tracking=True):
                 u, cost = _search_arm(problem, u, cost, budget, grid=False)
             refit[offset : offset + 4] = _unit_to_angles(u[None], problem.arm)[:, 0]
     refit = model.project_to_limits(refit)

@@ -31,9 +31,12 @@ Two sets of arm limits (``HumanLimits.arm_limits``, :data:`ARM_LIMITS`):
   externally). So ``recorded`` takes (15c) with either sign, ``|a3| <= max(upper,
   -lower)`` of the printed bounds (the hull of both readings, which contains
   the paper's); with it, the reach still passes (15a) by up to 4.8 deg above
-  160 and 3.9 below -9 (12 arm-frames) and (15b)'s upper bound by 1.1 deg (2),
-  so those bounds are moved out by the excess plus :data:`RECORDED_MARGIN_DEG`
-  (the fit's angular uncertainty). (15d) holds in every frame and is kept.
+  160 and 3.9 below -9 and (15b)'s upper bound by 1.1 deg, and the sweep (CMU
+  13_24: bent forward, both hands low in front of the body) passes
+  (15a)'s -9 deg by up to 9.8 deg (20 of 60 arm-frames: the arms cross in
+  front of the trunk), so those bounds are moved out by the largest excess
+  plus :data:`RECORDED_MARGIN_DEG` (the fit's angular uncertainty). (15d) holds
+  in every frame and is kept.
   The recorded limits contain the paper's, so whatever the paper admits stays
   admissible.
 
@@ -153,8 +156,8 @@ def rotation_bounds(x, y, arm):
 RECORDED_MARGIN_DEG = 8.0
 """deg: the margin of the ``recorded`` arm limits past the measured poses, the fit's
 angular uncertainty: the angle the arm keypoints' RMS error of the fit without limits
-subtends at the elbow is 2.7 deg at the median and 7.7 deg at the 95th percentile
-(9.1 at most) over the three clips' 220 arm-frames (``benchmarks/bench_arm_limits.py``);
+subtends at the elbow is 2.7 deg at the median and 7.5 deg at the 95th percentile
+(9.1 at most) over the four clips' 280 arm-frames (``benchmarks/bench_arm_limits.py``);
 the 95th percentile, rounded up."""
 
 
@@ -170,7 +173,7 @@ PAPER_ARM_LIMITS = ArmLimits(
 
 
 RECORDED_ARM_LIMITS = ArmLimits(
-    alpha1=(-21.0, 173.0),
+    alpha1=(-27.0, 173.0),
     alpha2_low=PAPER_ARM_LIMITS.alpha2_low,
     alpha2_high=(163.0, -1.0 / 6.0),
     alpha3_low=PAPER_ARM_LIMITS.alpha3_low,
@@ -179,10 +182,11 @@ RECORDED_ARM_LIMITS = ArmLimits(
     rotation_either_sign=True,
 )
 """(15) widened to contain the real recordings' arm poses (module docstring): (15a) by
-the excess measured, 3.9 deg below and 4.8 above, plus :data:`RECORDED_MARGIN_DEG`
-(rounded out to whole degrees), (15b)'s upper bound by 1.1 deg plus the margin (rounded
-up), (15c) with either sign of a3 (the recorded poses 26 deg inside at the closest, so no
-margin is added there); (15b)'s lower bound and (15d), never reached, are the paper's."""
+the excess measured, 9.8 deg below (sweep) and 4.8 above (reach), plus
+:data:`RECORDED_MARGIN_DEG` (rounded out to whole degrees), (15b)'s upper bound by 1.1 deg
+(reach) plus the margin (rounded up), (15c) with either sign of a3 (the recorded poses
+are 26 deg inside it at the closest, so no margin is added there); (15b)'s lower bound and
+(15d), never reached, are the paper's."""
 
 
 ARM_LIMITS = {"recorded": RECORDED_ARM_LIMITS, "paper": PAPER_ARM_LIMITS}

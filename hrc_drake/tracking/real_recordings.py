@@ -17,6 +17,7 @@ REAL_RECORDINGS = {
     "walk": "recordings/real/cmu_07_01_walk.bvh",
     "turn": "recordings/real/cmu_16_30_turn.bvh",
     "reach": "recordings/real/cmu_14_07_reach.bvh",
+    "sweep": "recordings/real/cmu_13_24_sweep.bvh",
 }
 """Short name -> file below ``models/``."""
 CMU_LENGTH_UNIT = 0.45
