@@ -8,14 +8,16 @@ How: the torso first (x, y, theta, rho) from the pelvis, hips, spine, neck,
 head, clavicles and shoulders, by least squares from a closed-form start;
 then the arms (the torso held fixed) from their elbows, wrists, hands and
 hand tips. The arm's four angles are searched in coordinates that follow
-the coupled limits (15a)-(15d): ``u in [0, 1]^4`` with ``a1`` between its
+the model's coupled arm limits (``model.limits.arm``, of the form of
+(15a)-(15d)): ``u in [0, 1]^4`` with ``a1`` between its
 bounds, ``a2`` between its bounds at that ``a1``, ``a3`` between its bounds
 at ``(a1, a2)``, and ``a4`` between its bounds. Every candidate is therefore
 admissible, and the fit is the best admissible one rather than an
 unconstrained one clamped afterwards. ``rho`` is bounded by (16) the same way.
 Tracking (``initial``: the previous fit) refines both arms from it in one
-least squares; an arm it does not explain is refined from the two
-closed-form solutions (elbow and forearm directions); a cold fit (no
+least squares; an arm it does not explain, or explains poorly with a
+shoulder angle held at a limit (:func:`_needs_search`), is refined from the
+two closed-form solutions (elbow and forearm directions); a cold fit (no
 ``initial``) also tries the best few of a coarse grid. The legs' keypoints
 (knees, ankles, feet) are neither fitted nor counted: the model's legs do not
 walk (the lower body's polytope covers a stride), so the residual is the
