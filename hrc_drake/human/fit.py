@@ -8,14 +8,16 @@ How: the torso first (x, y, theta, rho) from the pelvis, hips, spine, neck,
 head, clavicles and shoulders, by least squares from a closed-form start;
 then the arms (the torso held fixed) from their elbows, wrists, hands and
 hand tips. The arm's four angles are searched in coordinates that follow
-the coupled limits (15a)-(15d): ``u in [0, 1]^4`` with ``a1`` between its
+the model's coupled arm limits (``model.limits.arm``, of the form of
+(15a)-(15d)): ``u in [0, 1]^4`` with ``a1`` between its
 bounds, ``a2`` between its bounds at that ``a1``, ``a3`` between its bounds
 at ``(a1, a2)``, and ``a4`` between its bounds. Every candidate is therefore
 admissible, and the fit is the best admissible one rather than an
 unconstrained one clamped afterwards. ``rho`` is bounded by (16) the same way.
 Tracking (``initial``: the previous fit) refines both arms from it in one
-least squares; an arm it does not explain is refined from the two
-closed-form solutions (elbow and forearm directions); a cold fit (no
+least squares; an arm it does not explain, or explains poorly with a
+shoulder angle held at a limit (:func:`_needs_search`), is refined from the
+two closed-form solutions (elbow and forearm directions); a cold fit (no
 ``initial``) also tries the best few of a coarse grid. The legs' keypoints
 (knees, ankles, feet) are neither fitted nor counted: the model's legs do not
 walk (the lower body's polytope covers a stride), so the residual is the
@@ -56,13 +58,11 @@ from hrc_drake.human.least_squares import LSQ_RELATIVE_DECREASE as LSQ_RELATIVE_
 from hrc_drake.human.least_squares import LSQ_TOLERANCE as LSQ_TOLERANCE
 from hrc_drake.human.least_squares import _Budget, _least_squares_box
 from hrc_drake.human.limits import (
-    ALPHA1_LIMITS_DEG,
     ARM_OFFSETS,
     RHO,
     RHO_LIMITS_DEG,
     THETA,
-    alpha2_bounds_deg,
-    alpha3_bounds_deg,
+    ArmLimits,
 )
 from hrc_drake.human.poses import CONFIGURATION_SIZE
 
@@ -118,6 +118,10 @@ ARM_TRACKED_REFIT_RMS = 0.08
 """When tracking, an arm is searched again only if the previous fit leaves it worse than
 this (m): a real arm is 2-4 cm off the model's (measured on the real recordings), a
 wrong basin tens of centimetres."""
+
+
+ARM_AT_BOUND = 1e-6
+"""A limit coordinate this close to 0 or 1 holds its angle at a limit."""
 
 
 FIT_EVALUATIONS = 160
@@ -205,7 +209,7 @@ def _fit_torso(model, points: dict, start: np.ndarray, budget: _Budget) -> np.nd
     return torso
 
 
-def _arm_closed_form(upper: np.ndarray, forearm) -> list:
+def _arm_closed_form(upper: np.ndarray, forearm, arm: ArmLimits) -> list:
     """Arm angles (both shoulder branches) from the upper arm and forearm directions.
 
     Directions in the shoulder frame of :class:`_ArmChain`, where the upper
@@ -234,12 +238,13 @@ def _arm_closed_form(upper: np.ndarray, forearm) -> list:
             fx, fy, fz = fx / norm_local, fy / norm_local, fz / norm_local
             a4 = math.acos(min(max(fz, -1.0), 1.0))
             a3 = math.atan2(fy, fx) if math.hypot(fx, fy) > 1e-9 else 0.0
-        seeds.append(_turn_into_limits(np.array([a1, a2, a3, a4])))
+        seeds.append(_turn_into_limits(np.array([a1, a2, a3, a4]), arm))
     return seeds
 
 
-def _turn_into_limits(alpha: np.ndarray) -> np.ndarray:
-    """``alpha`` (4,) with a1, a2, a3 moved by whole turns to lie in (or nearest) their bounds.
+def _turn_into_limits(alpha: np.ndarray, arm: ArmLimits) -> np.ndarray:
+    """``alpha`` (4,) with a1, a2, a3 moved by whole turns to lie in (or nearest) their
+    bounds in ``arm``.
 
     The limits of a3 reach past 180 deg (up to 186 deg at a1 = 160 deg), so
     an angle wrapped into (-180, 180] deg can be the right pose outside them.
@@ -250,9 +255,9 @@ def _turn_into_limits(alpha: np.ndarray) -> np.ndarray:
         candidates = (value - 360.0, value, value + 360.0)
         return min(candidates, key=lambda c: max(low - c, 0.0) + max(c - high, 0.0))
 
-    a1 = nearest(degrees[0], *ALPHA1_LIMITS_DEG)
-    a2 = nearest(degrees[1], *alpha2_bounds_deg(a1))
-    a3 = nearest(degrees[2], *alpha3_bounds_deg(a1, a2))
+    a1 = nearest(degrees[0], *arm.alpha1)
+    a2 = nearest(degrees[1], *arm.alpha2_bounds_deg(a1))
+    a3 = nearest(degrees[2], *arm.alpha3_bounds_deg(a1, a2))
     return np.radians([a1, a2, a3, degrees[3]])
 
 
@@ -262,6 +267,7 @@ class _ArmProblem:
     def __init__(self, model, side: str, names: tuple, shoulder, torso_rotation, points):
         self.side = side
         self.names = names
+        self.arm = model.limits.arm
         self.chain = _arm_chain(model, side, names)
         targets = (np.array([points[name] for name in names]) - shoulder) @ torso_rotation
         self.targets = targets * self.chain.mirror
@@ -269,21 +275,22 @@ class _ArmProblem:
 
     def residuals(self, u_batch: np.ndarray) -> np.ndarray:
         """Residuals (N, 3k) for limit coordinates (N, 4)."""
-        return self.chain(_unit_to_angles(u_batch)).reshape(len(u_batch), -1) - self.flat_targets
+        angles = _unit_to_angles(u_batch, self.arm)
+        return self.chain(angles).reshape(len(u_batch), -1) - self.flat_targets
 
 
 def _refine_arms(problems: list, starts: list, budget: _Budget) -> list:
     """Several arms refined together (one least squares, block by block): [(u, cost)]."""
     count = len(problems)
     sizes = np.cumsum([0] + [problem.flat_targets.size for problem in problems])
-    chain = problems[0].chain
+    chain, arm = problems[0].chain, problems[0].arm
     if all(problem.chain.same_points(chain) for problem in problems):
         # The same keypoints on each arm: in their shoulder frames the arms
         # are one chain, evaluated for all arms at once.
         targets = np.concatenate([problem.flat_targets for problem in problems])
 
         def residuals(u_batch):
-            angles = _unit_to_angles(u_batch.reshape(len(u_batch) * count, 4))
+            angles = _unit_to_angles(u_batch.reshape(len(u_batch) * count, 4), arm)
             return chain(angles).reshape(len(u_batch), -1) - targets
 
     else:
@@ -311,10 +318,11 @@ def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget,
     if problem.names[0].startswith("elbow"):
         targets = problem.targets
         forearm = targets[-1] - targets[0] if len(targets) > 1 else None
-        for alpha in _arm_closed_form(targets[0], forearm):
+        for alpha in _arm_closed_form(targets[0], forearm, problem.arm):
             if best_u is not None and budget.left <= 0:
                 break
-            [(u, cost)] = _refine_arms([problem], [arm_unit_from_angles(alpha)], budget)
+            start = arm_unit_from_angles(alpha, problem.arm)
+            [(u, cost)] = _refine_arms([problem], [start], budget)
             if cost < best_cost:
                 best_u, best_cost = u, cost
             if best_cost < exact:
@@ -333,6 +341,23 @@ def _search_arm(problem: _ArmProblem, best_u, best_cost: float, budget: _Budget,
             if best_cost < exact:
                 break
     return best_u, best_cost
+
+
+def _needs_search(problem: _ArmProblem, u, cost: float, tracking: bool) -> bool:
+    """Whether an arm fit is searched again from the closed-form seeds (and, cold, a grid).
+
+    Cold: if it is worse than :data:`ARM_REFIT_RMS`. Tracking: if it is worse than
+    :data:`ARM_TRACKED_REFIT_RMS`, or worse than :data:`ARM_REFIT_RMS` with a shoulder
+    angle (a1, a2, a3) held at a limit: the previous fit's basin has run into a bound,
+    and the pose may be the shoulder's other branch (measured on the real reach, where
+    a tracked arm sat at a1's bound 1 cm worse than the other branch).
+    """
+    count = len(problem.names)
+    if u is None or cost > count * (ARM_TRACKED_REFIT_RMS if tracking else ARM_REFIT_RMS) ** 2:
+        return True
+    if not tracking or cost <= count * ARM_REFIT_RMS**2:
+        return False
+    return bool(np.any(u[:3] <= ARM_AT_BOUND) or np.any(u[:3] >= 1.0 - ARM_AT_BOUND))
 
 
 def _arm_problems(model, points: dict, p: np.ndarray) -> list:
@@ -362,18 +387,18 @@ def _fit_arms(model, points: dict, p: np.ndarray, initial, budget: _Budget) -> t
         return p, problems
     if initial is not None:  # tracking: the previous fit is almost always the right basin
         starts = [
-            arm_unit_from_angles(initial[ARM_OFFSETS[problem.side] :][:4]) for problem in problems
+            arm_unit_from_angles(initial[ARM_OFFSETS[problem.side] :][:4], problem.arm)
+            for problem in problems
         ]
         fits = _refine_arms(problems, starts, budget)
     else:
         fits = [(None, np.inf)] * len(problems)
     p = p.copy()
     for problem, (u, arm_cost) in zip(problems, fits, strict=True):
-        refit = ARM_REFIT_RMS if initial is None else ARM_TRACKED_REFIT_RMS
-        if arm_cost > len(problem.names) * refit**2:
+        if _needs_search(problem, u, arm_cost, tracking=initial is not None):
             u, arm_cost = _search_arm(problem, u, arm_cost, budget, grid=initial is None)
         offset = ARM_OFFSETS[problem.side]
-        p[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
+        p[offset : offset + 4] = _unit_to_angles(u[None], problem.arm)[:, 0]
     return p, problems
 
 
@@ -454,11 +479,11 @@ def _refit_without(model, rest: dict, p: np.ndarray, left_out: str) -> tuple[np.
     offset = ARM_OFFSETS[side]
     for problem in problems:
         if problem.side == side:
-            start = arm_unit_from_angles(p[offset : offset + 4])
+            start = arm_unit_from_angles(p[offset : offset + 4], problem.arm)
             [(u, cost)] = _refine_arms([problem], [start], budget)
-            if cost > len(problem.names) * ARM_TRACKED_REFIT_RMS**2:
+            if _needs_search(problem, u, cost, tracking=True):
                 u, cost = _search_arm(problem, u, cost, budget, grid=False)
-            refit[offset : offset + 4] = _unit_to_angles(u[None])[:, 0]
+            refit[offset : offset + 4] = _unit_to_angles(u[None], problem.arm)[:, 0]
     refit = model.project_to_limits(refit)
     errors = _keypoint_errors(model, rest, refit, problems)
     return refit, float(np.sqrt(np.mean(np.square(list(errors.values())))))
