@@ -5,11 +5,13 @@ The deployment Diagram of ``hrc-drake run`` (the shipped loopback cell,
 loop (``hrc_drake.runner.run_realtime``), against the simulated IRC5 on 127.0.0.1, with
 the recorded worker (``models/recordings/worker_swap.jsonl``) streamed over UDP as
 ``hrc-drake loopback`` plays it (heartbeats first, then the recording, looped until the
-run ends). One sample is one ``Simulator.AdvanceTo`` of one control period.
+run ends); the controller and the tracker in child processes, as in ``hrc-drake
+loopback`` (``hrc_drake.cell_processes``). One sample is one ``Simulator.AdvanceTo`` of
+one control period.
 
 The figures depend on the machine's load: the 1-minute load average is printed before
 and after. Run:
-    .venv/bin/python benchmarks/bench_runner_step.py [--periods 2000]
+    .venv/bin/python benchmarks/bench_runner_step.py [--periods 2000] [--profile 40]
 """
 
 from hrc_drake.realtime import pin_threads
@@ -17,35 +19,36 @@ from hrc_drake.realtime import pin_threads
 pin_threads()  # before numpy loads (hrc_drake.realtime)
 
 import argparse  # noqa: E402
+import cProfile  # noqa: E402
 import inspect  # noqa: E402
 import os  # noqa: E402
+import pstats  # noqa: E402
 import resource  # noqa: E402
-import socket  # noqa: E402
 import tempfile  # noqa: E402
 import threading  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from hrc_drake.irc5.simulated import SimulatedIrc5, SimulatedIrc5Config  # noqa: E402
-from hrc_drake.loopback import RECORDING  # noqa: E402
+from hrc_drake.cell_processes import ControllerProcess, TrackerProcess  # noqa: E402
+from hrc_drake.irc5.simulated import SimulatedIrc5Config  # noqa: E402
+from hrc_drake.loopback import RECORDING, free_udp_port  # noqa: E402
 from hrc_drake.paths import model_file  # noqa: E402
-from hrc_drake.robot.path import make_path  # noqa: E402
 from hrc_drake.runner import StopRequest, load_deployment, run_deployment  # noqa: E402
-from hrc_drake.tracking.frames import encode_heartbeat  # noqa: E402
-from hrc_drake.tracking.udp import read_recording, stream_recording  # noqa: E402
-
-
-def stream(port: int, lines, stop: threading.Event) -> None:
-    """The tracker: 2 s of heartbeats, then the recording again and again until ``stop``."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sender:
-        for _ in range(60):
-            sender.sendto(encode_heartbeat(time.time()).encode(), ("127.0.0.1", port))
-            time.sleep(1.0 / 30.0)
-    while not stop.is_set():
-        stream_recording(lines, port)
-
 
 _STATS = []
+_PROFILE = cProfile.Profile()
+
+
+def _profiled(simulator_type):
+    """A ``Simulator`` whose ``AdvanceTo`` (the control step) is profiled, this thread only."""
+    class ProfiledSimulator(simulator_type):
+        def AdvanceTo(self, time):  # noqa: N802 - Drake's name
+            _PROFILE.enable()
+            try:
+                return super().AdvanceTo(time)
+            finally:
+                _PROFILE.disable()
+    return ProfiledSimulator
 
 
 def _recording_run_realtime(real):
@@ -60,31 +63,24 @@ def _recording_run_realtime(real):
 def run(periods: int) -> dict:
     scenario = load_deployment()
     hardware = scenario.hardware
-    lines = read_recording(model_file(RECORDING))
     scenario.duration = periods * scenario.control_period
     controller = SimulatedIrc5Config(port=0, braking=scenario.braking,
                                      duration=scenario.duration + 600.0)
-    done = threading.Event()
-    with tempfile.TemporaryDirectory() as folder, SimulatedIrc5(
-        make_path(scenario.path), controller, log_path=Path(folder) / "irc5.csv"
-    ) as irc5:
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-            probe.bind(("127.0.0.1", 0))
-            hardware.skeleton.receiver.port = probe.getsockname()[1]
+    hardware.skeleton.receiver.port = free_udp_port()
+    with tempfile.TemporaryDirectory() as folder, ControllerProcess(
+        scenario.path, controller, log_path=Path(folder) / "irc5.csv"
+    ) as irc5, TrackerProcess(hardware.skeleton.receiver.port, model_file(RECORDING),
+                              repeat=True) as tracker:
         hardware.irc5.port = irc5.port
         # The tracker starts with the real-time loop (after the build and the warm-up).
-        tracker = threading.Thread(target=stream, daemon=True,
-                                   args=(hardware.skeleton.receiver.port, lines, done))
         options = {}
         if "log_path" in inspect.signature(run_deployment).parameters:
             options["log_path"] = Path(folder) / "log.csv"  # streamed, as `hrc-drake run` does
         try:
-            result = run_deployment(scenario, StopRequest(), announce=lambda *a, **k: 0,
-                                    on_start=tracker.start, **options)
+            return run_deployment(scenario, StopRequest(), announce=lambda *a, **k: 0,
+                                  on_start=tracker.go, **options)
         finally:
-            done.set()
-            tracker.join(timeout=1.0)
-        return result
+            tracker.stop(timeout=0.0)
 
 
 def _resident_mb() -> float:
@@ -101,10 +97,15 @@ def sample_memory(samples: list, stop: threading.Event, every: float = 10.0) -> 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--periods", type=int, default=2000)
+    parser.add_argument("--profile", type=int, default=0, metavar="N",
+                        help="profile the control steps (cProfile: slower steps, the same "
+                             "calls) and print the N functions of most cumulative time")
     args = parser.parse_args()
     import hrc_drake.runner as runner
 
     runner.run_realtime = _recording_run_realtime(runner.run_realtime)
+    if args.profile:
+        runner.Simulator = _profiled(runner.Simulator)
     load_before = os.getloadavg()[0]
     samples, sampled = [], threading.Event()
     sampler = threading.Thread(target=sample_memory, args=(samples, sampled), daemon=True)
@@ -130,6 +131,9 @@ def main() -> None:
             print(f"  {name} (background thread): p50 {s[f'{name}_p50_us'] / 1e3:.2f} ms, "
                   f"p99 {s[f'{name}_p99_us'] / 1e3:.2f} ms, max {s[f'{name}_max_us'] / 1e3:.2f} ms")
     print(f"  robot stopped {s['time_stopped']:.1f} s of {s['duration']:.1f} s")
+    if args.profile:
+        print(f"profile of the {s['cycles']} control steps (cumulative s, this thread):")
+        pstats.Stats(_PROFILE).sort_stats("cumulative").print_stats(args.profile)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"peak resident memory {peak:.0f} MB")
     if len(samples) >= 4:  # from 30 s in (the Diagram built, the worker seen) to the end

@@ -2,73 +2,61 @@
 
 A simulated IRC5 (``hrc_drake.irc5.simulated``), the real-time runner
 (``hrc_drake.runner``) and a tracker replaying a recorded worker over UDP
-(``hrc_drake.tracking``), all on 127.0.0.1. It writes the runner's outputs and
-the controller's log (``irc5.csv``) into one folder, so what the PC computed
-and what the controller applied can be compared. The same three parts can be
-started by hand, in three terminals (see the README).
+(``hrc_drake.tracking``), all on 127.0.0.1. The controller and the tracker run in
+child processes of their own (``hrc_drake.cell_processes``), as on their own machines
+in a real cell, so that only the runner's threads share its interpreter. It writes the
+runner's outputs and the controller's log (``irc5.csv``) into one folder, so what the
+PC computed and what the controller applied can be compared. The same three parts can
+be started by hand, in three terminals (see the README).
 """
 
 import argparse
 import socket
-import threading
-import time
 from pathlib import Path
 
-from hrc_drake.irc5.simulated import SimulatedIrc5, SimulatedIrc5Config
+from hrc_drake.cell_processes import EMPTY_CELL, ControllerProcess, TrackerProcess
+from hrc_drake.irc5.simulated import SimulatedIrc5Config
 from hrc_drake.paths import model_file
-from hrc_drake.robot.path import make_path
 from hrc_drake.runner import StopRequest, load_deployment, run_deployment, write_deployment_outputs
-from hrc_drake.tracking.frames import encode_heartbeat
-from hrc_drake.tracking.udp import read_recording, stream_recording
+from hrc_drake.tracking.udp import read_recording
 
 RECORDING = "recordings/worker_swap.jsonl"
-EMPTY_CELL = 2.0
-"""Seconds of heartbeats (an empty cell) before the recording starts."""
 BUILD_ALLOWANCE = 600.0
 """s the simulated controller waits, on top of the run, for the runner to build its Diagram
 (numba compiles every kernel on a fresh checkout)."""
 
 
-def stream_worker(port: int, recording, empty_cell: float = EMPTY_CELL) -> int:
-    """The tracker: heartbeats for ``empty_cell`` s, then the recording; frames sent."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sender:
-        beats = int(round(30.0 * empty_cell))
-        for _ in range(beats):
-            sender.sendto(encode_heartbeat(time.time()).encode(), ("127.0.0.1", port))
-            time.sleep(1.0 / 30.0)
-    return beats + stream_recording(read_recording(recording), port)
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
 
 
 def run_loopback(output: Path, recording=None) -> dict:
     """Run the loopback cell until the recording has played and the stream gone stale.
 
     Returns the runner's result (``summary``, ``log``) with ``irc5_log``, the
-    controller's CSV. The tracker starts with the runner's first real-time step, after
-    its Diagram is built and warmed up (minutes on a fresh checkout, where numba compiles
-    every kernel: a tracker started on a fixed delay had played to the end by then).
+    controller's CSV (complete: its process has stopped). The tracker starts with the
+    runner's first real-time step, after its Diagram is built and warmed up (minutes on
+    a fresh checkout, where numba compiles every kernel: a tracker started on a fixed
+    delay had played to the end by then).
     """
     recording = Path(recording) if recording is not None else model_file(RECORDING)
     scenario = load_deployment()
     hardware = scenario.hardware
     output.mkdir(parents=True, exist_ok=True)
-    lines = read_recording(recording)
-    played = EMPTY_CELL + len(lines) / 30.0
+    played = EMPTY_CELL + len(read_recording(recording)) / 30.0
     controller_config = SimulatedIrc5Config(  # stopped on leaving the `with` block
         port=0, braking=scenario.braking, duration=BUILD_ALLOWANCE + played + 30.0
     )
     irc5_log = output / "irc5.csv"
-    with SimulatedIrc5(make_path(scenario.path), controller_config, log_path=irc5_log) as irc5:
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-            probe.bind(("127.0.0.1", 0))
-            hardware.skeleton.receiver.port = probe.getsockname()[1]
+    hardware.skeleton.receiver.port = free_udp_port()
+    scenario.duration = played + 2.0
+    with ControllerProcess(scenario.path, controller_config, log_path=irc5_log) as irc5, \
+            TrackerProcess(hardware.skeleton.receiver.port, recording) as tracker:
         hardware.irc5.port = irc5.port
-        scenario.duration = played + 2.0
-        tracker = threading.Thread(
-            target=stream_worker, args=(hardware.skeleton.receiver.port, recording), daemon=True
-        )
         result = run_deployment(scenario, StopRequest(), log_path=output / "log.csv",
-                                on_start=tracker.start)
-        tracker.join(timeout=5.0)
+                                on_start=tracker.go)
     write_deployment_outputs(scenario, result, output)
     return dict(result, irc5_log=irc5_log)
 

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from hrc_drake import runner
+from hrc_drake.cell_processes import stream_worker
 from hrc_drake.irc5.simulated import SimulatedIrc5, SimulatedIrc5Config
-from hrc_drake.loopback import stream_worker
 from hrc_drake.paths import model_file
 from hrc_drake.robot.path import make_path
 from hrc_drake.scenario import load_scenario
