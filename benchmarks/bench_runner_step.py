@@ -27,7 +27,11 @@ import resource  # noqa: E402
 import tempfile  # noqa: E402
 import threading  # noqa: E402
 import time  # noqa: E402
+from array import array  # noqa: E402
 from pathlib import Path  # noqa: E402
+from time import thread_time  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 from hrc_drake.cell_processes import ControllerProcess, TrackerProcess  # noqa: E402
 from hrc_drake.irc5.simulated import SimulatedIrc5Config  # noqa: E402
@@ -37,18 +41,25 @@ from hrc_drake.runner import StopRequest, load_deployment, run_deployment  # noq
 
 _STATS = []
 _PROFILE = cProfile.Profile()
+_STEP_CPU = array("d")
 
 
-def _profiled(simulator_type):
-    """A ``Simulator`` whose ``AdvanceTo`` (the control step) is profiled, this thread only."""
-    class ProfiledSimulator(simulator_type):
+def _measured(simulator_type, profile: bool):
+    """A ``Simulator`` whose ``AdvanceTo`` (the control step) records the CPU time this
+    thread spent in it (the rest of its wall time it waited: for the interpreter lock, or
+    for a core), and with ``profile`` is profiled (cProfile, this thread only)."""
+    class MeasuredSimulator(simulator_type):
         def AdvanceTo(self, time):  # noqa: N802 - Drake's name
-            _PROFILE.enable()
+            begin = thread_time()
+            if profile:
+                _PROFILE.enable()
             try:
                 return super().AdvanceTo(time)
             finally:
-                _PROFILE.disable()
-    return ProfiledSimulator
+                if profile:
+                    _PROFILE.disable()
+                _STEP_CPU.append(thread_time() - begin)
+    return MeasuredSimulator
 
 
 def _recording_run_realtime(real):
@@ -76,11 +87,8 @@ def run(periods: int) -> dict:
         options = {}
         if "log_path" in inspect.signature(run_deployment).parameters:
             options["log_path"] = Path(folder) / "log.csv"  # streamed, as `hrc-drake run` does
-        try:
-            return run_deployment(scenario, StopRequest(), announce=lambda *a, **k: 0,
-                                  on_start=tracker.go, **options)
-        finally:
-            tracker.stop(timeout=0.0)
+        return run_deployment(scenario, StopRequest(), announce=lambda *a, **k: 0,
+                              on_start=tracker.go, **options)
 
 
 def _resident_mb() -> float:
@@ -104,8 +112,7 @@ def main() -> None:
     import hrc_drake.runner as runner
 
     runner.run_realtime = _recording_run_realtime(runner.run_realtime)
-    if args.profile:
-        runner.Simulator = _profiled(runner.Simulator)
+    runner.Simulator = _measured(runner.Simulator, bool(args.profile))
     load_before = os.getloadavg()[0]
     samples, sampled = [], threading.Event()
     sampler = threading.Thread(target=sample_memory, args=(samples, sampled), daemon=True)
@@ -126,6 +133,10 @@ def main() -> None:
         print("  late steps at t = " + ", ".join(
             f"{(k + 1) * stats.period:.2f} s ({stats.lateness[k] * 1e3:.1f} ms late, "
             f"step {stats.compute[k] * 1e3:.1f} ms)" for k in late[:12]))
+    if _STEP_CPU:
+        cpu = np.array(_STEP_CPU) * 1e3
+        print(f"  CPU time of the step (its thread): p50 {np.percentile(cpu, 50):.2f} ms, "
+              f"p99 {np.percentile(cpu, 99):.2f} ms, max {cpu.max():.2f} ms")
     for name in ("fit", "prediction"):
         if f"{name}_p50_us" in s:
             print(f"  {name} (background thread): p50 {s[f'{name}_p50_us'] / 1e3:.2f} ms, "

@@ -29,9 +29,10 @@ START_TIMEOUT = 120.0
 """s a child may take to start (a fresh interpreter importing Drake on a loaded machine)."""
 
 
-def stream_worker(port: int, recording, empty_cell: float = EMPTY_CELL) -> int:
+def stream_worker(port: int, recording, empty_cell: float = EMPTY_CELL,
+                  sleep=time.sleep) -> int:
     """The tracker: heartbeats for ``empty_cell`` s, then the recording (a JSON-lines file);
-    frames sent."""
+    frames sent. ``sleep``: how it waits between frames."""
     from hrc_drake.tracking.frames import encode_heartbeat
     from hrc_drake.tracking.udp import read_recording, stream_recording
 
@@ -39,8 +40,19 @@ def stream_worker(port: int, recording, empty_cell: float = EMPTY_CELL) -> int:
         beats = int(round(30.0 * empty_cell))
         for _ in range(beats):
             sender.sendto(encode_heartbeat(time.time()).encode(), ("127.0.0.1", port))
-            time.sleep(1.0 / 30.0)
-    return beats + stream_recording(read_recording(recording), port)
+            sleep(1.0 / 30.0)
+    return beats + stream_recording(read_recording(recording), port, sleep=sleep)
+
+
+class _Stopped(Exception):
+    """Raised by a child's sleep once it is asked to stop, or its parent is gone."""
+
+
+def _sleep_until_stopped(stop):
+    def sleep(seconds: float) -> None:
+        if stop.wait(seconds) or _orphaned():
+            raise _Stopped
+    return sleep
 
 
 def _orphaned() -> bool:
@@ -68,16 +80,21 @@ def _serve_controller(path_config, config, log_path, connection, stop) -> None:
 
 
 def _stream_tracker(port, recording, empty_cell, repeat, go, stop) -> None:
-    """The child: waits for ``go``, then streams (again and again with ``repeat``)."""
+    """The child: waits for ``go``, then streams (again and again with ``repeat``) until
+    done, ``stop`` or its parent's death (checked between frames)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     while not go.wait(0.2):
         if stop.is_set() or _orphaned():
             return
-    stream_worker(port, recording, empty_cell)
-    while repeat and not stop.is_set() and not _orphaned():
-        from hrc_drake.tracking.udp import read_recording, stream_recording
+    sleep = _sleep_until_stopped(stop)
+    try:
+        stream_worker(port, recording, empty_cell, sleep)
+        while repeat:
+            from hrc_drake.tracking.udp import read_recording, stream_recording
 
-        stream_recording(read_recording(recording), port)
+            stream_recording(read_recording(recording), port, sleep=sleep)
+    except _Stopped:
+        pass
 
 
 class ControllerProcess:
@@ -163,7 +180,7 @@ class TrackerProcess:
         self._go.set()
 
     def stop(self, timeout: float = 5.0) -> None:
-        """Let it finish what it streams for up to ``timeout`` s, then end it."""
+        """Stop streaming (within a frame), waiting up to ``timeout`` s, then end it."""
         self._stop.set()
         if self._process.pid is not None:
             self._process.join(timeout)
@@ -175,4 +192,4 @@ class TrackerProcess:
         return self.start()
 
     def __exit__(self, *exc) -> None:
-        self.stop(timeout=0.0 if exc[0] is not None else 5.0)
+        self.stop()

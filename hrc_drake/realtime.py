@@ -61,45 +61,79 @@ class StepGate:
     is over. It only ever waits in this package's own frames, never inside the standard
     library or a library holding a lock of its own (``logging``'s, an import lock), so it
     cannot block the step on a lock; ``LatestSlot`` takes none. The runner marks each step
-    with :meth:`stepping` and announces the next with :meth:`next_step_at`. Outside a
-    runner the gate is always open.
+    with :meth:`stepping`, which announces the next; :meth:`next_step_at` announces one
+    directly. Outside a runner the gate is always open.
     """
 
     def __init__(self, guard: float = 2e-3, clock=time.perf_counter):
         self._idle = threading.Event()
         self._idle.set()
         self._ended = threading.Condition()
-        self._steps = 0  # steps ended
+        self.steps_ended = 0  # a plain attribute: reading it is no call the gate sees
+        self._wakes = 0
         self.closed = False
         self.guard = guard
         self._clock = clock
         self._next = math.inf  # clock time the next step is due
 
     @contextmanager
-    def stepping(self):
+    def stepping(self, next_step: float = math.inf):
+        """Within: a step runs. ``next_step``: the clock time the next step is due, in force
+        from this step's end (so that no moment between the two is left unannounced)."""
         self.closed = True
         self._idle.clear()
         try:
             yield
         finally:
             self.closed = False
-            self._next = math.inf
+            self._next = next_step
             with self._ended:
-                self._steps += 1
+                self.steps_ended += 1
                 self._ended.notify_all()
             self._idle.set()
 
     def next_step_at(self, when: float) -> None:
-        """The next step is due at clock time ``when`` (the runner, after each step)."""
+        """The next step is due at clock time ``when`` (the runner, after each step; inf:
+        no step due, the loop is over, which ends every :meth:`wait_step_end`)."""
         self._next = when
+        if when == math.inf:
+            self.wake_all()
+
+    def quiet_time(self) -> float:
+        """s until the guard before the next step (0 while a step runs; inf outside a
+        runner's loop): how long a held-off thread may block in a call (``select``) that
+        would wake it, and take the interpreter lock, when it returns."""
+        if self.closed:
+            return 0.0
+        return max(self._next - self.guard - self._clock(), 0.0)
+
+    def wait_step_end(self, timeout: float, seen: int) -> None:
+        """Until a step ends after the ``seen``-th (``steps_ended`` as the caller read it),
+        or :meth:`wake_all`; outside a runner's loop (no step running or due) at most
+        ``timeout`` s. A background thread waiting for work the step hands it waits here,
+        so that nothing in the step has to wake it (a wake-up takes the interpreter lock
+        from the step; the runner's end of step wakes it, outside the step's time)."""
+        with self._ended:
+            wakes = self._wakes
+            while self.steps_ended == seen and self._wakes == wakes:
+                if not (self.closed or self._next < math.inf):
+                    self._ended.wait(timeout)
+                    return
+                self._ended.wait()
+
+    def wake_all(self) -> None:
+        """End every :meth:`wait_step_end` now (e.g. to close a background thread)."""
+        with self._ended:
+            self._wakes += 1
+            self._ended.notify_all()
 
     def wait_idle(self, timeout: float | None = None) -> bool:
         return self._idle.wait(timeout)
 
     def _wait_past_next_step(self) -> None:
-        steps = self._steps
+        steps = self.steps_ended
         with self._ended:
-            while self._steps == steps and (self.closed or self._clock() >= self._next
+            while self.steps_ended == steps and (self.closed or self._clock() >= self._next
                                             - self.guard):
                 self._ended.wait(0.05)
 

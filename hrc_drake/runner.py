@@ -137,15 +137,14 @@ def run_realtime(simulator: Simulator, period: float, duration: float, stop: Sto
         try:
             while not stop.is_set() and (duration <= 0.0 or k * period < duration - 1e-9):
                 k += 1
-                with STEP_GATE.stepping():
+                deadline = start + k * period  # when step k + 1 begins
+                # The gate's clock is perf_counter (a test's clock announces nothing).
+                with STEP_GATE.stepping(deadline if clock is time.perf_counter else math.inf):
                     begin = clock()
                     simulator.AdvanceTo(k * period)
                     end = clock()
                 compute.append(end - begin)
-                deadline = start + k * period
                 lateness.append(end - deadline)
-                if clock is time.perf_counter:  # the gate's clock (not a test's)
-                    STEP_GATE.next_step_at(deadline)  # when step k + 1 begins
                 collect_garbage()
                 now = clock()
                 if now < deadline:

@@ -125,6 +125,20 @@ def test_the_tracker_process_streams_only_after_go(tmp_path):
         json.loads(line).get("body") for line in recording.read_text().splitlines()]
 
 
+def test_the_tracker_process_stops_within_a_frame_when_asked(tmp_path):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as receiver:
+        receiver.bind(("127.0.0.1", 0))
+        receiver.settimeout(10.0)
+        tracker = TrackerProcess(receiver.getsockname()[1], model_file(loopback.RECORDING),
+                                 repeat=True).start()
+        tracker.go()
+        receiver.recv(65536)  # streaming: a 19.5 s recording, looped
+        begin = time.monotonic()
+        tracker.stop(timeout=2.0)
+        assert time.monotonic() - begin < 1.0
+        assert tracker._process.exitcode == 0  # returned by itself, not terminated
+
+
 @pytest.mark.slow
 def test_loopback_runs_the_controller_and_the_tracker_in_their_own_processes(
         tmp_path, monkeypatch):

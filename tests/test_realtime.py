@@ -210,3 +210,139 @@ def test_a_late_prediction_is_kept_for_the_certificate_when_asked():
     late = system.GetOutputPort("occupancy").Eval(context)
     assert late.valid and system.late_updates > 0
     assert [s.time for s in late.slices] == [s.time for s in first.slices]
+
+
+def test_wait_step_end_returns_at_a_step_end_or_a_wake_not_before():
+    gate = StepGate()
+    seen = gate.steps_ended
+    begin = time.perf_counter()
+    gate.wait_step_end(0.05, seen)  # no runner: a look after the timeout
+    assert 0.04 <= time.perf_counter() - begin < 0.5
+    gate.next_step_at(time.perf_counter() + 10.0)  # in a runner's loop: waits for a step
+    returned = threading.Event()
+    waiter = threading.Thread(target=lambda: (gate.wait_step_end(0.01, seen), returned.set()),
+                              daemon=True)
+    waiter.start()
+    assert not returned.wait(0.2), "returned with no step ended (the timeout is for no runner)"
+    with gate.stepping():
+        assert not returned.wait(0.05), "returned while the step ran"
+    assert returned.wait(1.0), "the step's end did not end the wait"
+    waiter = threading.Thread(target=gate.wait_step_end, args=(0.01, gate.steps_ended),
+                              daemon=True)
+    waiter.start()
+    time.sleep(0.05)
+    gate.wake_all()  # e.g. a worker closing
+    waiter.join(timeout=1.0)
+    assert not waiter.is_alive()
+    gate.next_step_at(float("inf"))
+
+
+class WatchedSlot(LatestSlot):
+    """A slot that notes, for each ``get``, whether a control step was running (defined
+    here, outside the package: the step gate does not hold its calls off)."""
+
+    def __init__(self):
+        super().__init__()
+        self.in_step = []
+
+    def get(self):
+        self.in_step.append(STEP_GATE.closed)
+        return super().get()
+
+
+def test_the_background_predictor_is_not_woken_inside_a_step():
+    """The update hands the worker its request without waking it (a wake-up takes the
+    interpreter lock from the step): the worker looks for work only after the step, and
+    then predicts what the step requested."""
+    system = BackgroundOccupancyPredictor(MODEL, TS, PERIOD)
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    system.get_input_port(0).FixValue(context, poses)
+    system._requests = watched = WatchedSlot()
+    try:
+        simulator.Initialize()
+        STEP_GATE.next_step_at(time.perf_counter() + 10.0)  # as the runner's loop does
+        time.sleep(0.1)  # the worker idle, waiting for a step's end
+        predictions = len(system.compute_times)
+        with STEP_GATE.stepping():
+            simulator.AdvanceTo(PERIOD)  # the update requests a prediction at P
+            time.sleep(0.1)
+        assert not any(watched.in_step), "the worker was woken during the step"
+        deadline = time.monotonic() + 2.0
+        while len(system.compute_times) == predictions and time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert len(system.compute_times) == predictions + 1
+        assert system.GetOutputPort("occupancy").Eval(context).valid
+    finally:
+        STEP_GATE.next_step_at(float("inf"))
+        system.close()
+
+
+def test_quiet_time_is_the_time_to_the_next_steps_guard():
+    gate = StepGate(guard=0.002)
+    assert gate.quiet_time() == float("inf")  # no runner
+    gate.next_step_at(time.perf_counter() + 0.1)
+    assert 0.09 < gate.quiet_time() <= 0.098
+    with gate.stepping():
+        assert gate.quiet_time() == 0.0
+
+
+def test_the_pose_worker_does_not_wait_for_frames_into_a_step(monkeypatch):
+    """A datagram that arrives during a step does not wake the pose worker there (its
+    ``select`` ends at the guard before the step); it is read after the step."""
+    import socket
+
+    import hrc_drake.systems.live_pose_source as live
+
+    returns = []  # was a step running when the worker's select returned?
+    real_select = live.select.select
+
+    def watched_select(*args):
+        ready = real_select(*args)
+        returns.append((STEP_GATE.closed, bool(ready[0])))
+        return ready
+
+    class Receiver:  # a real socket to wait on; frames are not the point here
+        def __init__(self):
+            self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.socket.bind(("127.0.0.1", 0))
+            self.socket.setblocking(False)
+            self.rejected = 0
+            self.read = []  # was a step running when a datagram was read?
+
+        def fileno(self):
+            return self.socket.fileno()
+
+        def poll(self):
+            try:
+                while True:
+                    self.socket.recv(65536)
+                    self.read.append(STEP_GATE.closed)
+            except BlockingIOError:
+                return []
+
+    monkeypatch.setattr(live.select, "select", watched_select)
+    receiver = Receiver()
+    source = live.LiveHumanPoseSource(receiver, MODEL, 0.2, background=True)
+    source._anchor.put((0.0, time.monotonic()))  # as after a first update
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        due = time.perf_counter() + 0.3  # past the select begun before this announcement
+        STEP_GATE.next_step_at(due)  # as the runner: each step announced ...
+        for _ in range(3):
+            time.sleep(max(due - time.perf_counter(), 0.0))
+            due += 0.1
+            with STEP_GATE.stepping(due):  # ... run when due, announcing the next
+                time.sleep(0.01)
+                sender.sendto(b"{}", receiver.socket.getsockname())
+                time.sleep(0.03)
+        assert returns, "the worker never waited for frames"
+        assert not any(in_step for in_step, _ in returns), "woken inside a step"
+        time.sleep(0.3)
+        assert receiver.read == [False] * 3  # each datagram read, after its step
+    finally:
+        STEP_GATE.next_step_at(float("inf"))
+        source.close()
+        sender.close()
+        receiver.socket.close()

@@ -38,8 +38,10 @@ class BackgroundOccupancyPredictor(LeafSystem):
     Timing: a request made at ``r`` is picked up at the next update (``r + period``) if
     the worker finished within a period, so ``max_lag`` must be at least ``period``; the
     default ``2 * period`` lets one prediction spill over into the next period. The
-    worker waits for the control step to finish (``hrc_drake.realtime.STEP_GATE``) before
-    each prediction, so it computes in the slack between steps.
+    update does not wake the worker (waking a thread takes the interpreter lock from the
+    step): the worker takes the newest request when a control step ends
+    (``hrc_drake.realtime.STEP_GATE``; outside a runner it looks every half period), so
+    it computes in the slack between steps.
 
     Run the diagram at wall-clock rate (the runner does): the worker is not part of the
     simulated time. Initialization predicts in the calling thread. :meth:`close` stops
@@ -71,7 +73,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
                                              plan_horizon, plan_slices, motion)
         self._requests = LatestSlot()
         self._results = LatestSlot()  # (occupancy, request time)
-        self._wake = threading.Event()
+        self._poll = 0.5 * period  # s between looks for a request outside a runner
         self._closed = threading.Event()
         #: s per prediction, for the runner's summary (8 bytes a prediction)
         self.compute_times = array("d")
@@ -96,17 +98,19 @@ class BackgroundOccupancyPredictor(LeafSystem):
 
     def close(self) -> None:
         self._closed.set()
-        self._wake.set()
+        STEP_GATE.wake_all()
         self._thread.join(timeout=1.0)
 
     def _work(self) -> None:
         STEP_GATE.hold_off_steps()
+        done = None
         while not self._closed.is_set():
-            self._wake.wait()
-            self._wake.clear()
+            seen = STEP_GATE.steps_ended
             request = self._requests.get()
-            if request is None or self._closed.is_set():
+            if request is None or request is done:
+                STEP_GATE.wait_step_end(self._poll, seen)  # the update does not wake us
                 continue
+            done = request
             STEP_GATE.wait_idle()
             poses, now = request
             begin = time.perf_counter()
@@ -132,8 +136,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
 
     def _update(self, context, state):
         now = context.get_time()
-        self._requests.put((self._poses_now(context), now))
-        self._wake.set()
+        self._requests.put((self._poses_now(context), now))  # picked up at the step's end
         result = self._results.get()
         if result is None or now < result[1]:
             occupancy = Occupancy.invalid()  # nothing, or from another run's clock

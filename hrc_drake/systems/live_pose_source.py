@@ -202,8 +202,8 @@ class LiveHumanPoseSource(LeafSystem):
     there is no new sample; fewer than two give no velocity (error inf: unknown).
 
     ``background=True`` (the runner's choice) moves the polling and the fits off the
-    control step: a worker thread waits for frames on the receiver, fits them (between
-    control steps: ``hrc_drake.realtime.STEP_GATE``) and publishes the new tracks into a
+    control step: a worker thread waits for frames on the receiver and fits them, both
+    between control steps (``hrc_drake.realtime.STEP_GATE``), and publishes the new tracks into a
     slot that never blocks; the periodic update only takes the newest tracks and forms
     the poses (the timeout check included) at its own time. The worker maps receive times
     onto the diagram clock through the newest update's (diagram time, ``clock()``) pair,
@@ -275,9 +275,12 @@ class LiveHumanPoseSource(LeafSystem):
             self._worker.join(timeout=1.0)
 
     def _wait_for_frames(self) -> None:
-        """Until the receiver has a datagram, or one period passed (for the ageing)."""
+        """Until the receiver has a datagram, or one period passed (for the ageing), but
+        not into a control step: a datagram arriving in a step is read after it (the
+        kernel's receive time stamps it), and the call itself waits out a running step
+        (``STEP_GATE``), so the step does not lose the interpreter lock to this wake-up."""
         try:
-            select.select([self.receiver], [], [], self._period)
+            select.select([self.receiver], [], [], min(self._period, STEP_GATE.quiet_time()))
         except (TypeError, ValueError, OSError):  # no fileno: a test double, or closed
             time.sleep(self._period)
 
