@@ -107,7 +107,8 @@ def main() -> None:
     parser.add_argument("--periods", type=int, default=2000)
     parser.add_argument("--profile", type=int, default=0, metavar="N",
                         help="profile the control steps (cProfile: slower steps, the same "
-                             "calls) and print the N functions of most cumulative time")
+                             "calls) and print the N functions first in --sort")
+    parser.add_argument("--sort", default="cumulative", help="pstats order (e.g. tottime)")
     args = parser.parse_args()
     import hrc_drake.runner as runner
 
@@ -143,8 +144,8 @@ def main() -> None:
                   f"p99 {s[f'{name}_p99_us'] / 1e3:.2f} ms, max {s[f'{name}_max_us'] / 1e3:.2f} ms")
     print(f"  robot stopped {s['time_stopped']:.1f} s of {s['duration']:.1f} s")
     if args.profile:
-        print(f"profile of the {s['cycles']} control steps (cumulative s, this thread):")
-        pstats.Stats(_PROFILE).sort_stats("cumulative").print_stats(args.profile)
+        print(f"profile of the {s['cycles']} control steps (s, this thread):")
+        pstats.Stats(_PROFILE).sort_stats(args.sort).print_stats(args.profile)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"peak resident memory {peak:.0f} MB")
     if len(samples) >= 4:  # from 30 s in (the Diagram built, the worker seen) to the end

@@ -84,3 +84,14 @@ def test_at_a_turning_point_the_robot_is_taken_to_move_forward():
     assert cyclic_gap(result.tau, 0.01) < 1e-4
     result = PROJECTOR.project(q_at(CYCLE / 2 + 0.01), tau_hint=CYCLE / 2)
     assert cyclic_gap(result.tau, CYCLE / 2 + 0.01) < 1e-4
+
+
+def test_the_same_joints_and_hint_again_give_the_same_projection_without_a_search():
+    projector = PathProjector(PATH)
+    q = np.asarray(PATH.value(2.3)).reshape(-1)
+    first = projector.project(q, 2.2)
+    searched = []
+    projector._refine = lambda *args: searched.append(args) or 0.0  # a search would show
+    assert projector.project(q.copy(), 2.2) is first and not searched
+    moved = projector.project(q + 1e-6, 2.2)  # other joints: searched again
+    assert searched and moved is not first

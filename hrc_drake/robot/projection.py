@@ -12,7 +12,9 @@ near points the one nearest the hint is kept.
 Everything per call is numpy on precomputed samples: a coarse search over the
 dense samples, then two zoom-ins on cubic Hermite interpolants built from the
 sampled positions and velocities (exact for a cubic spline between its breaks),
-finished by the vertex of a parabola through the three nearest grid points.
+finished by the vertex of a parabola through the three nearest grid points. A call
+with the same joints and hint as the one before (a robot at rest, in every control
+period) returns that call's result.
 """
 
 from __future__ import annotations
@@ -86,6 +88,7 @@ class PathProjector:
         self._around = np.linspace(-1.0, 1.0, _ZOOM_POINTS)
         self.window = window
         self.tolerance = tolerance
+        self._last = None  # ((q bytes, hint), Projection) of the latest call
 
     @property
     def cycle(self) -> float:
@@ -99,6 +102,14 @@ class PathProjector:
         if q.shape[0] != self._samples.shape[1] or not np.all(np.isfinite(q)):
             raise ValueError(f"q must be {self._samples.shape[1]} finite values, got {q!r}")
         hint = float(tau_hint) if tau_hint is not None and np.isfinite(tau_hint) else None
+        key = (q.tobytes(), hint, self.window, self.tolerance)
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]  # a robot at rest reports the same joints every reply
+        projection = self._project(q, hint)
+        self._last = (key, projection)
+        return projection
+
+    def _project(self, q: np.ndarray, hint: float | None) -> Projection:
         squared = np.sum((self._samples - q) ** 2, axis=1)
         index, local = int(np.argmin(squared)), False
         if hint is not None:
