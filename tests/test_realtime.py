@@ -341,6 +341,7 @@ def test_the_pose_worker_does_not_wait_for_frames_into_a_step(monkeypatch):
         assert not any(in_step for in_step, _ in returns), "woken inside a step"
         time.sleep(0.3)
         assert receiver.read == [False] * 3  # each datagram read, after its step
+        assert len(source.compute_times) == 0  # no frame came of them: no fit timed
     finally:
         STEP_GATE.next_step_at(float("inf"))
         source.close()

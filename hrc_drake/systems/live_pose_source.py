@@ -263,7 +263,7 @@ class LiveHumanPoseSource(LeafSystem):
             self._anchor = LatestSlot()  # (diagram time, clock()) of the newest update
             self._published = LatestSlot()  # the worker's newest tracks
             self._closed = threading.Event()
-            #: s per worker pass (poll and fits), for the runner's summary
+            #: s per worker pass that received frames (poll and fits), for the summary
             self.compute_times = array("d")
             self._worker = threading.Thread(target=self._work, name="live_poses", daemon=True)
             self._worker.start()
@@ -295,13 +295,16 @@ class LiveHumanPoseSource(LeafSystem):
             STEP_GATE.wait_idle()
             begin = time.perf_counter()
             now = anchor[0] + (self._clock() - anchor[1])
+            frames = ()
             try:
-                tracks = self.step(tracks, self.receiver.poll(), now)
+                frames = self.receiver.poll()
+                tracks = self.step(tracks, frames, now)
             except Exception:  # noqa: BLE001 - the update turns a fault into invalid poses
                 tracks = _Tracks(tracks.bodies, tracks.unplaced, tracks.alive,
                                  tracks.fit_rejected, True)
             self._published.put(tracks)
-            self.compute_times.append(time.perf_counter() - begin)
+            if frames:
+                self.compute_times.append(time.perf_counter() - begin)
 
     def step(self, tracks: _Tracks, frames, now: float) -> _Tracks:
         """The tracks after the frames polled at diagram time ``now`` (a new object)."""
