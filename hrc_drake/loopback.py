@@ -32,18 +32,21 @@ def free_udp_port() -> int:
         return probe.getsockname()[1]
 
 
-def run_loopback(output: Path, recording=None) -> dict:
+def run_loopback(output: Path, recording=None, realtime_priority: int = 0) -> dict:
     """Run the loopback cell until the recording has played and the stream gone stale.
 
     Returns the runner's result (``summary``, ``log``) with ``irc5_log``, the
     controller's CSV (complete: its process has stopped). The tracker starts with the
     runner's first real-time step, after its Diagram is built and warmed up (minutes on
     a fresh checkout, where numba compiles every kernel: a tracker started on a fixed
-    delay had played to the end by then).
+    delay had played to the end by then). ``realtime_priority``: the control loop's
+    (``hardware.realtime_priority``).
     """
     recording = Path(recording) if recording is not None else model_file(RECORDING)
     scenario = load_deployment()
     hardware = scenario.hardware
+    hardware.realtime_priority = realtime_priority
+    hardware.validate()
     output.mkdir(parents=True, exist_ok=True)
     played = EMPTY_CELL + len(read_recording(recording)) / 30.0
     controller_config = SimulatedIrc5Config(  # stopped on leaving the `with` block
@@ -65,11 +68,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--output", default="outputs/loopback", help="output folder")
     parser.add_argument("--recording", default=None,
                         help="JSON-lines skeleton recording (default: the shipped worker)")
+    parser.add_argument("--realtime-priority", type=int, default=0, metavar="P",
+                        help="SCHED_FIFO priority 1-99 of the control loop's thread (needs "
+                             "CAP_SYS_NICE; default 0: the ordinary scheduler)")
 
 
 def main(args: argparse.Namespace) -> int:
     output = Path(args.output)
-    result = run_loopback(output, args.recording)
+    result = run_loopback(output, args.recording, args.realtime_priority)
     s = result["summary"]
     print(
         f"ran {s['duration']:.1f} s: robot at full speed {s['time_at_full_speed']:.1f} s, "

@@ -179,6 +179,36 @@ class LatestSlot:
 
 
 @contextmanager
+def realtime_priority(priority: int):
+    """Within: the calling thread under ``SCHED_FIFO`` at ``priority`` (1-99), restored on
+    exit; 0: unchanged. The background threads keep the ordinary scheduler.
+
+    On a PC shared with other work the step's wall time is mostly the OS's: measured with
+    ``hrc-drake loopback`` on this 2-core machine shared with other jobs (load average
+    4-8), step p99 4.4-4.5 ms and no deadline missed with ``--realtime-priority 10``,
+    against 11.7-13.7 ms (0-1 missed) without, alternated in one session. Needs
+    ``CAP_SYS_NICE`` (root, or ``setcap cap_sys_nice+ep`` on the Python binary); without
+    it a RuntimeError says so.
+    """
+    if priority == 0:
+        yield
+        return
+    thread = 0  # Linux: the calling thread
+    policy, parameters = os.sched_getscheduler(thread), os.sched_getparam(thread)
+    try:
+        os.sched_setscheduler(thread, os.SCHED_FIFO, os.sched_param(priority))
+    except PermissionError as error:
+        raise RuntimeError(
+            f"hardware.realtime_priority {priority}: the real-time scheduler needs "
+            "CAP_SYS_NICE (run as root, or `setcap cap_sys_nice+ep` the Python binary), or "
+            "set realtime_priority: 0") from error
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(thread, policy, parameters)
+
+
+@contextmanager
 def gc_outside_steps():
     """Within: no automatic garbage collection, and what exists on entry frozen; the
     runner calls :func:`collect_garbage` between steps, in the slack before the next

@@ -45,6 +45,7 @@ from hrc_drake.realtime import (
     SWITCH_INTERVAL,
     collect_garbage,
     gc_outside_steps,
+    realtime_priority,
 )
 from hrc_drake.scenario import Scenario, load_scenario
 from hrc_drake.simulation import summarize
@@ -258,7 +259,8 @@ def run_deployment(scenario: Scenario, stop: StopRequest, announce=print,
         sys.setswitchinterval(SWITCH_INTERVAL)
         if on_start is not None:
             on_start()
-        stats = run_realtime(simulator, scenario.control_period, scenario.duration, stop)
+        with realtime_priority(scenario.hardware.realtime_priority):  # this thread only
+            stats = run_realtime(simulator, scenario.control_period, scenario.duration, stop)
         log = handles.logger.log(simulator.get_context())
     finally:
         sys.setswitchinterval(switch_interval)
@@ -302,6 +304,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--skeleton-port", type=int, default=None,
                         help="UDP port for the skeleton stream (0: any free port)")
     parser.add_argument("--irc5-port", type=int, default=None, help="the controller's TCP port")
+    parser.add_argument("--realtime-priority", type=int, default=None, metavar="P",
+                        help="SCHED_FIFO priority 1-99 of the control loop's thread (needs "
+                             "CAP_SYS_NICE; 0: ordinary; default: the file's)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -313,6 +318,8 @@ def main(args: argparse.Namespace) -> int:
             scenario.hardware.skeleton.receiver.port = args.skeleton_port
         if args.irc5_port is not None:
             scenario.hardware.irc5.port = args.irc5_port
+        if args.realtime_priority is not None:
+            scenario.hardware.realtime_priority = args.realtime_priority
         scenario.validate()
     except (ValueError, FileNotFoundError, RuntimeError) as error:
         print(f"hrc-drake run: {error}", file=sys.stderr)

@@ -300,18 +300,26 @@ class HardwareConfig:
     (``LiveInputConfig``); ``irc5``: the controller's address and the link's supervision
     (``Irc5ClientConfig``); ``irc5_period`` (s): how often the override is sent (the RAPID
     TRAP applies it every 50 ms). The scenario's scripted ``humans`` and its simulated
-    ``irc5`` link are not used in a deployment.
+    ``irc5`` link are not used in a deployment. ``realtime_priority``: 1-99 runs the
+    control loop's thread under the real-time scheduler (``SCHED_FIFO`` at this priority,
+    ``hrc_drake.realtime.realtime_priority``; it needs ``CAP_SYS_NICE``), so other
+    processes on the PC cannot delay a step; 0 (the default): the ordinary scheduler.
     """
 
     skeleton: LiveInputConfig = field(default_factory=LiveInputConfig)
     irc5: Irc5ClientConfig = field(default_factory=Irc5ClientConfig)
     irc5_period: float = 0.02
+    realtime_priority: int = 0
 
     def validate(self, prefix: str = "scenario.hardware") -> None:
         self.skeleton.validate(f"{prefix}.skeleton")
         self.irc5.validate(f"{prefix}.irc5")
         if not _finite(self.irc5_period) or self.irc5_period <= 0.0:
             raise ValueError(f"{prefix}.irc5_period must be > 0 (s), got {self.irc5_period!r}")
+        priority = self.realtime_priority
+        if isinstance(priority, bool) or not isinstance(priority, int) or not 0 <= priority <= 99:
+            raise ValueError(f"{prefix}.realtime_priority must be an integer in [0, 99] "
+                             f"(0: the ordinary scheduler), got {priority!r}")
 
 
 @dataclass

@@ -347,3 +347,51 @@ def test_the_pose_worker_does_not_wait_for_frames_into_a_step(monkeypatch):
         source.close()
         sender.close()
         receiver.socket.close()
+
+
+def test_realtime_priority_schedules_only_the_calling_thread_and_restores_it(monkeypatch):
+    import os
+
+    from hrc_drake.realtime import realtime_priority
+
+    before = os.sched_getscheduler(0)
+    with realtime_priority(0):
+        assert os.sched_getscheduler(0) == before  # 0: unchanged
+    calls = []
+    monkeypatch.setattr(os, "sched_setscheduler",
+                        lambda thread, policy, parameters: calls.append((thread, policy)))
+    with realtime_priority(10):
+        assert calls == [(0, os.SCHED_FIFO)]
+    assert calls[-1] == (0, before)  # restored on exit
+
+    def refused(*args):
+        raise PermissionError("Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refused)
+    with pytest.raises(RuntimeError, match="realtime_priority 10.*CAP_SYS_NICE"):
+        with realtime_priority(10):
+            pass
+
+
+def test_realtime_priority_for_real_where_permitted():
+    import os
+
+    from hrc_drake.realtime import realtime_priority
+
+    seen = {}
+
+    def run():
+        try:
+            with realtime_priority(5):
+                seen["inside"] = os.sched_getscheduler(0)
+            seen["after"] = os.sched_getscheduler(0)
+        except RuntimeError as error:
+            seen["refused"] = str(error)
+
+    thread = threading.Thread(target=run)  # a thread of its own: the test's is untouched
+    thread.start()
+    thread.join()
+    if "refused" in seen:
+        pytest.skip(seen["refused"])
+    assert seen == {"inside": os.SCHED_FIFO, "after": os.SCHED_OTHER}
+    assert os.sched_getscheduler(0) == os.SCHED_OTHER  # other threads keep theirs

@@ -55,6 +55,9 @@ def test_bad_values_name_the_field(tmp_path):
     bad.write_text(f"based_on: {case_study}\nhardware: {{skeleton: {{poses: {{timeout: 0}}}}}}\n")
     with pytest.raises(ValueError, match="scenario.hardware.skeleton.poses.timeout"):
         runner.load_deployment(bad)
+    bad.write_text(f"based_on: {case_study}\nhardware: {{realtime_priority: 120}}\n")
+    with pytest.raises(ValueError, match="scenario.hardware.realtime_priority"):
+        runner.load_deployment(bad)
     unknown = tmp_path / "unknown.yaml"
     unknown.write_text(f"based_on: {case_study}\nhardware: {{irc6: {{}}}}\n")
     with pytest.raises(RuntimeError, match="irc6"):
@@ -68,7 +71,7 @@ def test_bad_values_name_the_field(tmp_path):
 def test_missing_file_is_a_clear_error(capsys):
     args = argparse.Namespace(
         deployment="no/such/deploy.yaml", duration=None, output=None,
-        skeleton_port=None, irc5_port=None,
+        skeleton_port=None, irc5_port=None, realtime_priority=None,
     )
     assert runner.main(args) == 2
     assert "no deployment file" in capsys.readouterr().err
@@ -251,7 +254,7 @@ def test_an_exception_sends_zero_and_exits_with_an_error(tmp_path, controller, m
     beats.start()
     args = argparse.Namespace(
         deployment=None, duration=0.0, output=str(tmp_path / "pc"),
-        skeleton_port=port, irc5_port=controller.port,
+        skeleton_port=port, irc5_port=controller.port, realtime_priority=None,
     )
     try:
         assert runner.main(args) == 1
