@@ -12,6 +12,7 @@ one control period.
 The figures depend on the machine's load: the 1-minute load average is printed before
 and after. Run:
     .venv/bin/python benchmarks/bench_runner_step.py [--periods 2000] [--profile 40]
+        [--realtime-priority 10]
 """
 
 from hrc_drake.realtime import pin_threads
@@ -71,9 +72,10 @@ def _recording_run_realtime(real):
     return run_realtime
 
 
-def run(periods: int) -> dict:
+def run(periods: int, priority: int = 0) -> dict:
     scenario = load_deployment()
     hardware = scenario.hardware
+    hardware.realtime_priority = priority
     scenario.duration = periods * scenario.control_period
     controller = SimulatedIrc5Config(port=0, braking=scenario.braking,
                                      duration=scenario.duration + 600.0)
@@ -109,6 +111,8 @@ def main() -> None:
                         help="profile the control steps (cProfile: slower steps, the same "
                              "calls) and print the N functions first in --sort")
     parser.add_argument("--sort", default="cumulative", help="pstats order (e.g. tottime)")
+    parser.add_argument("--realtime-priority", type=int, default=0, metavar="P",
+                        help="SCHED_FIFO priority of the control loop's thread (0: ordinary)")
     args = parser.parse_args()
     import hrc_drake.runner as runner
 
@@ -118,12 +122,13 @@ def main() -> None:
     samples, sampled = [], threading.Event()
     sampler = threading.Thread(target=sample_memory, args=(samples, sampled), daemon=True)
     sampler.start()
-    result = run(args.periods)
+    result = run(args.periods, args.realtime_priority)
     sampled.set()
     load_after = os.getloadavg()[0]
     s = result["summary"]
     print(f"load average (1 min): {load_before:.2f} before, {load_after:.2f} after; "
-          f"BLAS threads {os.environ.get('OPENBLAS_NUM_THREADS')}")
+          f"BLAS threads {os.environ.get('OPENBLAS_NUM_THREADS')}; "
+          f"real-time priority {args.realtime_priority}")
     print(f"runner step over {s['cycles']} periods of {s['period_us'] / 1e3:.0f} ms: "
           f"p50 {s['compute_p50_us'] / 1e3:.2f} ms, p99 {s['compute_p99_us'] / 1e3:.2f} ms, "
           f"max {s['compute_max_us'] / 1e3:.2f} ms; {s['deadline_misses']} deadline misses "
