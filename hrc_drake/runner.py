@@ -10,9 +10,10 @@ Real time (``hrc_drake.realtime``): one BLAS/OpenMP thread (set by ``hrc_drake.c
 before numpy loads); perception off the control step: the live pose source fits and the
 occupancy predictor predicts in their own threads, handing their newest result over
 through slots that never block (``LiveHumanPoseSource(background=True)``,
-``BackgroundOccupancyPredictor``), and computing between steps (``STEP_GATE``); the
-log streamed to ``log.csv`` as it is sampled; the garbage collector run between steps,
-not inside them.
+``BackgroundOccupancyPredictor``), computing between steps and woken by nothing in a
+step (``STEP_GATE``); the log streamed to ``log.csv`` as it is sampled; the garbage
+collector run between steps, not inside them; optionally the loop's thread under the
+real-time scheduler (``hardware.realtime_priority``).
 
 Fail-safe exits: on SIGINT (or SIGTERM) and on any exception the IRC5 link
 sends 0 before it closes; an exception exits with status 1. What the
