@@ -186,7 +186,8 @@ def realtime_priority(priority: int):
     On a PC shared with other work the step's wall time is mostly the OS's: measured with
     ``hrc-drake loopback`` on this 2-core machine shared with other jobs (load average
     4-8), step p99 4.4-4.5 ms and no deadline missed with ``--realtime-priority 10``,
-    against 11.7-13.7 ms (0-1 missed) without, alternated in one session. Needs
+    against 11.7-13.7 ms (0-1 missed) without, alternated in one session (later, on a
+    slower host: 4.8-7.1 ms and still none missed, against 8.6-11.7 ms). Needs
     ``CAP_SYS_NICE`` (root, or ``setcap cap_sys_nice+ep`` on the Python binary); without
     it a RuntimeError says so.
     """
