@@ -10,9 +10,10 @@ Real time (``hrc_drake.realtime``): one BLAS/OpenMP thread (set by ``hrc_drake.c
 before numpy loads); perception off the control step: the live pose source fits and the
 occupancy predictor predicts in their own threads, handing their newest result over
 through slots that never block (``LiveHumanPoseSource(background=True)``,
-``BackgroundOccupancyPredictor``), and computing between steps (``STEP_GATE``); the
-log streamed to ``log.csv`` as it is sampled; the garbage collector run between steps,
-not inside them.
+``BackgroundOccupancyPredictor``), computing between steps and woken by nothing in a
+step (``STEP_GATE``); the log streamed to ``log.csv`` as it is sampled; the garbage
+collector run between steps, not inside them; optionally the loop's thread under the
+real-time scheduler (``hardware.realtime_priority``).
 
 Fail-safe exits: on SIGINT (or SIGTERM) and on any exception the IRC5 link
 sends 0 before it closes; an exception exits with status 1. What the
@@ -45,6 +46,7 @@ from hrc_drake.realtime import (
     SWITCH_INTERVAL,
     collect_garbage,
     gc_outside_steps,
+    realtime_priority,
 )
 from hrc_drake.scenario import Scenario, load_scenario
 from hrc_drake.simulation import summarize
@@ -137,15 +139,14 @@ def run_realtime(simulator: Simulator, period: float, duration: float, stop: Sto
         try:
             while not stop.is_set() and (duration <= 0.0 or k * period < duration - 1e-9):
                 k += 1
-                with STEP_GATE.stepping():
+                deadline = start + k * period  # when step k + 1 begins
+                # The gate's clock is perf_counter (a test's clock announces nothing).
+                with STEP_GATE.stepping(deadline if clock is time.perf_counter else math.inf):
                     begin = clock()
                     simulator.AdvanceTo(k * period)
                     end = clock()
                 compute.append(end - begin)
-                deadline = start + k * period
                 lateness.append(end - deadline)
-                if clock is time.perf_counter:  # the gate's clock (not a test's)
-                    STEP_GATE.next_step_at(deadline)  # when step k + 1 begins
                 collect_garbage()
                 now = clock()
                 if now < deadline:
@@ -259,7 +260,8 @@ def run_deployment(scenario: Scenario, stop: StopRequest, announce=print,
         sys.setswitchinterval(SWITCH_INTERVAL)
         if on_start is not None:
             on_start()
-        stats = run_realtime(simulator, scenario.control_period, scenario.duration, stop)
+        with realtime_priority(scenario.hardware.realtime_priority):  # this thread only
+            stats = run_realtime(simulator, scenario.control_period, scenario.duration, stop)
         log = handles.logger.log(simulator.get_context())
     finally:
         sys.setswitchinterval(switch_interval)
@@ -303,6 +305,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--skeleton-port", type=int, default=None,
                         help="UDP port for the skeleton stream (0: any free port)")
     parser.add_argument("--irc5-port", type=int, default=None, help="the controller's TCP port")
+    parser.add_argument("--realtime-priority", type=int, default=None, metavar="P",
+                        help="SCHED_FIFO priority 1-99 of the control loop's thread (needs "
+                             "CAP_SYS_NICE; 0: ordinary; default: the file's)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -314,6 +319,8 @@ def main(args: argparse.Namespace) -> int:
             scenario.hardware.skeleton.receiver.port = args.skeleton_port
         if args.irc5_port is not None:
             scenario.hardware.irc5.port = args.irc5_port
+        if args.realtime_priority is not None:
+            scenario.hardware.realtime_priority = args.realtime_priority
         scenario.validate()
     except (ValueError, FileNotFoundError, RuntimeError) as error:
         print(f"hrc-drake run: {error}", file=sys.stderr)
