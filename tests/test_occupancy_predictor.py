@@ -5,6 +5,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from hrc_drake.human import HumanConfigurations, HumanModel, Occupancy, predict_occupancy
+from hrc_drake.human.polytope import grid_slice_times
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 
 MODEL = HumanModel()
@@ -154,3 +155,36 @@ def test_models_of_past_calibrations_are_released():
         predict_occupancy(HumanModel(BodyDimensions(), margin=0.02 + 0.01 * k), p, 0.3)
     gc.collect()
     assert released() is None
+
+
+def test_slice_times_lie_on_a_grid_of_the_clock():
+    assert np.allclose(grid_slice_times(0.0, 0.5, 0.1), [0.1, 0.2, 0.3, 0.4, 0.5])
+    assert np.allclose(grid_slice_times(0.03, 0.53, 0.1), [0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
+    assert np.allclose(grid_slice_times(0.1 + 1e-12, 0.6 - 1e-12, 0.1), [0.2, 0.3, 0.4, 0.5,
+                                                                          0.6])
+    assert np.allclose(grid_slice_times(0.01, 0.02, 0.1), [0.1])
+    for bad in ((0.5, 0.5, 0.1), (0.0, np.inf, 0.1), (0.0, 0.5, 0.0)):
+        with pytest.raises(ValueError):
+            grid_slice_times(*bad)
+
+
+def test_consecutive_predictions_share_their_slice_times():
+    """Every slice time of a prediction still ahead at the next update is one of the next
+    prediction's (on the grid), the whole horizon's included; relative times would all
+    move one period later."""
+    system = OccupancyPredictor(MODEL, TS, 1 / 30, slices=6)
+    poses = HumanConfigurations(np.array([neutral(2.0)]), np.array([0.0]), ("worker",))
+    whole = TS + 1 / 30
+    earlier = None
+    for update in range(12):
+        now = update / 30
+        occupancy = system.predict(poses, now)
+        times = np.array([s.time for s in occupancy.slices])
+        assert len(times) in (6, 7) and np.all(times > now)
+        assert occupancy.polytopes is occupancy.slices[-1].polytopes
+        assert whole - 1e-9 <= times[-1] - now < whole + whole / 6
+        if earlier is not None:
+            ahead = earlier[earlier > now + 1e-9]
+            assert np.all(np.min(np.abs(ahead[:, None] - times[None]), axis=1) < 1e-9)
+        earlier = times
+

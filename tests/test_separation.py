@@ -8,7 +8,12 @@ import numpy as np
 
 import hrc_drake
 from hrc_drake.safety.gjk import segment_hull_separation
-from hrc_drake.safety.separation import KERNEL_SOURCES, box_gap, first_violation
+from hrc_drake.safety.separation import (
+    KERNEL_SOURCES,
+    box_gap,
+    first_violation,
+    step_constraints,
+)
 
 
 def test_kernel_sources_are_recorded_so_numba_recompiles_the_kernel():
@@ -70,3 +75,17 @@ def test_box_gap_is_a_lower_bound_on_the_distance():
         low, high = block.min(axis=0)[None], block.max(axis=0)[None]
         gap = box_gap(ends, 0, 1, low, high, 0)
         assert gap <= segment_hull_separation(ends[0], ends[1], block)[0] + 1e-12
+
+
+def test_a_slice_time_stays_in_its_period_from_step_to_step():
+    """On the clock's grid a slice time is often a whole number of control periods ahead;
+    the quotient's rounding must not put it a period earlier at one step than at the next
+    (64 of these 3000 steps did: the step after a certified stop then certified nothing)."""
+    period, spacing = 0.004, (0.5 + 1 / 30) / 6
+    slices = np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64)
+    for j in range(3000):
+        now = j * period
+        times = np.ceil(now / spacing) * spacing + spacing * np.array([3.0, 4.0])
+        here = step_constraints(times, now, period, False, *slices, 2, 2, 200)
+        then = step_constraints(times, now + period, period, False, *slices, 2, 2, 200)
+        assert here[3][0] - then[3][0] == 1 and here[2][1] - then[2][1] == 1, (j, here, then)

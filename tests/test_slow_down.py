@@ -146,9 +146,10 @@ def test_the_predictor_adds_plan_slices_after_the_stopping_horizon():
     occupancy = predictor.predict(HumanConfigurations(configurations=p[None], times=(0.9,),
                                              ids=(0,)), 1.0)
     times = np.array([s.time for s in occupancy.slices])
-    assert np.allclose(times, 1.0 + np.r_[0.54 * np.arange(1, 5) / 4,
-                                          0.54 + 0.7 * np.arange(1, 4) / 3])
-    assert occupancy.polytopes is occupancy.slices[3].polytopes  # the stopping horizon's
+    # On the clock's grids: multiples of 0.54 / 4 after 1 up to the first at or after
+    # 1.54 (1.62), then multiples of 0.7 / 3 up to the first at or after 1.62 + 0.7.
+    assert np.allclose(times, np.r_[0.135 * np.arange(8, 13), 0.7 / 3 * np.arange(7, 11)])
+    assert occupancy.polytopes is occupancy.slices[4].polytopes  # the stopping horizon's
     reach = [max(float(np.linalg.norm(poly.vertices[:, :2] - p[:2], axis=1).max())
                  for poly in s.polytopes) for s in occupancy.slices]
     assert np.all(np.diff(reach) > 0.0)  # each later slice reaches farther
@@ -172,9 +173,13 @@ def test_the_station_predicts_the_plan_slices_the_scenario_asks_for():
     occupancy = handles.predictor.GetOutputPort("occupancy").Eval(context)
     times = np.array([s.time for s in occupancy.slices]) - context.get_time()
     safety = scenario.safety
-    assert len(times) == safety.slices + safety.slow_down_slices
-    whole = times[safety.slices - 1]
-    assert times[-1] == pytest.approx(whole + 0.6 - scenario.braking.stop_time, abs=1e-9)
+    whole = next(k for k, s in enumerate(occupancy.slices)
+                 if s.polytopes is occupancy.polytopes)
+    assert whole + 1 in (safety.slices, safety.slices + 1)  # on the grid: K or K + 1
+    assert len(times) - whole - 1 in (safety.slow_down_slices, safety.slow_down_slices + 1)
+    longer = 0.6 - scenario.braking.stop_time  # at least that far, on its grid
+    assert times[whole] + longer - 1e-9 <= times[-1] < times[whole] + longer * (
+        1 + 1 / safety.slow_down_slices)
     scaling = handles.speed_law.GetMyContextFromRoot(simulator.get_context())
     assert handles.speed_law.GetOutputPort("commanded_override").Eval(scaling)[0] > 0.0
 

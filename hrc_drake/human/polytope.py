@@ -1,6 +1,7 @@
 """Convex polytopes of predicted occupancy, as passed between systems."""
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -27,6 +28,30 @@ class Polytope:
         return self
 
 
+def grid_slice_times(begin: float, end: float, spacing: float) -> np.ndarray:
+    """Absolute slice times from ``begin`` to at least ``end`` on a fixed grid of the
+    clock: the multiples of ``spacing`` in ``(begin, end']``, ``end'`` the first multiple
+    at or after ``end`` (s).
+
+    On the grid, consecutive predictions share their slice times (all of the older's
+    still ahead, its last included): what the humans can reach by a shared time, seen
+    from a newer measurement, lies inside what the older one allowed, so a motion certified
+    against the older can stay certified (`OccupancyPredictor`). Slice times relative to
+    each prediction's own clock time move with it, each slice then reaching a little later
+    than the one it replaces. A multiple within ``1e-9`` spacings of ``begin`` is left out
+    (no slice at the prediction's own time), one within ``1e-9`` spacings of ``end`` is
+    ``end'``.
+    """
+    if not (np.isfinite(begin) and np.isfinite(end) and end > begin):
+        raise ValueError(f"need finite begin < end, got {begin!r} and {end!r}")
+    if not (np.isfinite(spacing) and spacing > 0.0):
+        raise ValueError(f"spacing must be > 0, got {spacing!r}")
+    tolerance = 1e-9
+    first = math.floor(begin / spacing + tolerance) + 1
+    last = max(math.ceil(end / spacing - tolerance), first)
+    return spacing * np.arange(first, last + 1, dtype=float)
+
+
 @dataclass(frozen=True)
 class OccupancySlice:
     """Everything the humans can occupy at any time up to ``time`` (absolute clock, s)."""
@@ -48,12 +73,17 @@ class Occupancy:
     humans can reach up to its time, and every slice lists the same limbs in the same
     order; ``polytopes`` are the slice of the whole stopping horizon (the last one,
     unless slices for a planned slow-down follow it: `OccupancyPredictor`).
+    ``previous`` is the valid prediction this one followed (`following`; its own
+    ``previous`` dropped), or None: from an older measurement, it too holds the humans
+    up to its slices' times, so the certificate may keep a motion clear of either
+    (`hrc_drake.safety.certification.MotionCertifier.certify`).
     """
 
     polytopes: tuple = ()
     horizon: float = 0.0
     valid: bool = True
     slices: tuple = ()
+    previous: "Occupancy | None" = None
 
     def __deepcopy__(self, memo):
         """Immutable: Drake clones abstract values by deep copy, and a copy may share it."""
@@ -62,3 +92,16 @@ class Occupancy:
     @staticmethod
     def invalid() -> "Occupancy":
         return Occupancy(valid=False)
+
+
+def following(occupancy: Occupancy, earlier) -> Occupancy:
+    """``occupancy`` with ``earlier`` (the one it replaces) as its ``previous``, when both
+    are valid and resolved in time; ``earlier`` itself if it is the same prediction (a
+    prediction stored again keeps its own previous); else ``occupancy`` alone. Only one
+    level is kept (``earlier``'s own ``previous`` is dropped), so nothing accumulates."""
+    if isinstance(earlier, Occupancy) and earlier.slices is occupancy.slices:
+        return earlier
+    if not (occupancy.valid and occupancy.slices and isinstance(earlier, Occupancy)
+            and earlier.valid and earlier.slices):
+        return occupancy
+    return replace(occupancy, previous=replace(earlier, previous=None))

@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hrc_drake.human.polytope import Occupancy
+from hrc_drake.human.polytope import Occupancy, following
 from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.realtime import STEP_GATE, LatestSlot
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
@@ -22,7 +22,8 @@ class BackgroundOccupancyPredictor(LeafSystem):
     takes the newest prediction the worker has finished into state. The worker predicts
     as an ``OccupancyPredictor`` with period ``period + max_lag`` would at ``r``: each
     human's occupancy over ``stopping_time + (r - times[i]) + period + max_lag``, slice
-    times absolute (``r + (stopping_time + period + max_lag) k / K``). The update uses a
+    times absolute (on the clock's fixed grid, up to ``r + stopping_time + period +
+    max_lag``: `OccupancyPredictor`). The update uses a
     prediction requested at ``r`` only while ``t - r <= max_lag``; it then covers
     ``[t, t + period + stopping_time]`` like a prediction made in the step at ``t``
     would, so it is sound, larger by what the humans can move in ``max_lag``. An older
@@ -121,7 +122,9 @@ class BackgroundOccupancyPredictor(LeafSystem):
             return HumanConfigurations.invalid()
 
     def _store(self, state, occupancy: Occupancy) -> None:
-        state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)
+        held = state.get_mutable_abstract_state(self._occupancy)
+        occupancy = following(occupancy, held.get_value())  # carries the one it replaces
+        held.set_value(occupancy)
         state.get_mutable_discrete_state(self._horizon).SetFromVector([occupancy.horizon])
 
     def _initialize(self, context, state):

@@ -13,7 +13,12 @@ from hrc_drake.human.occupancy import (
     predict_occupancies,
     predict_occupancy_slices,
 )
-from hrc_drake.human.polytope import Occupancy, OccupancySlice
+from hrc_drake.human.polytope import (
+    Occupancy,
+    OccupancySlice,
+    following,
+    grid_slice_times,
+)
 from hrc_drake.human.poses import HumanConfigurations
 
 
@@ -30,18 +35,32 @@ class OccupancyPredictor(LeafSystem):
     (``HumanConfigurations.bodies``, ``model``'s when None) grown by its margin
     (``HumanConfigurations.margins``, rounded up to 1 cm), the models built once and
     cached. With ``slices = K`` the occupancy is also resolved in time
-    (``Occupancy.slices``): slice k, k = 1..K, holds everything each human can reach by
-    the absolute time ``t + (stopping_time + period) * k / K``, predicted from its
-    measurement over ``that time - times[i]``; slice K is the whole horizon (``polytopes``).
-    With ``plan_horizon`` > ``stopping_time``, ``plan_slices`` more slices follow, evenly
-    spaced up to ``t + plan_horizon + period``: what a planned slow-down to rest over
-    that longer time must stay clear of (``SafetyConfig.slow_down_time``); they do not
-    change the first K or ``polytopes``.
+    (``Occupancy.slices``): each slice holds everything each human can reach by its
+    absolute time, predicted from its measurement over ``that time - times[i]``. The
+    times lie on a fixed grid of the clock: the multiples of ``W / K`` (``W =
+    stopping_time + period``) after ``t``, up to the first at or after ``t + W``, the
+    whole horizon (``polytopes``; less than ``W / K`` beyond ``t + W``): K or K + 1
+    slices (`grid_slice_times`; with K = 1 the one slice is at ``t + W``, the paper's
+    horizon, relative to the step as its rows need). So consecutive predictions share
+    their slice times: what the humans can reach by a shared time, seen from a newer
+    measurement, lies inside what the older one allowed, and the certificate may keep a
+    motion clear of either (``Occupancy.previous``; the fitted polytopes alone are not
+    nested: a newer one reached up to 0.12 m past the older at a shared time for a
+    person standing still). Slice times relative to ``t`` moved a period later at every
+    update, each slice then reaching further than the one it replaced, and a stop
+    certified just before an update was often not certified after it.
+    With ``plan_horizon`` > ``stopping_time``, more slices follow for another
+    ``plan_horizon - stopping_time`` at least, on the grid of spacing ``(plan_horizon -
+    stopping_time) / plan_slices`` (``plan_slices`` or one more): what a planned
+    slow-down to rest over that longer time must stay clear of
+    (``SafetyConfig.slow_down_time``); they do not change the first ones or
+    ``polytopes``.
     With ``motion.enabled``, a human whose pose carries a measured base velocity
     (``HumanConfigurations.base_velocity_errors`` finite) has each slice's walk capped by
     what ``motion``'s acceleration and speed limits allow from it
     (:mod:`hrc_drake.human.base_motion`); the others keep the base model alone.
-    Fail safe: invalid poses, a measurement more than
+    The occupancy held carries the valid one it replaced (``Occupancy.previous``,
+    `following`). Fail safe: invalid poses, a measurement more than
     ``future_tolerance`` ahead of the clock, or any error give
     ``Occupancy.invalid()``, which stops the robot.
 
@@ -86,14 +105,13 @@ class OccupancyPredictor(LeafSystem):
         if plan_slices and plan_horizon <= stopping_time:
             raise ValueError(f"plan_horizon ({plan_horizon!r}) must exceed the stopping time "
                              f"({stopping_time!r}) for plan slices")
-        whole = stopping_time + period
-        #: Each slice's time after the prediction's clock time (s); slice K-1 is the whole
-        #: stopping horizon.
-        self._ahead = np.concatenate([
-            whole * np.arange(1, slices + 1) / slices,
-            whole + (plan_horizon - stopping_time) * np.arange(1, plan_slices + 1)
-            / max(plan_slices, 1)])
-        self._whole = slices - 1
+        #: The whole stopping horizon after the prediction's clock time (s), the spacing of
+        #: its slices' grid; the plan slices' extra time beyond it and their spacing.
+        self._whole = stopping_time + period
+        self._slices = slices
+        self._spacing = self._whole / slices
+        self._plan = plan_horizon - stopping_time if plan_slices else 0.0
+        self._plan_spacing = self._plan / plan_slices if plan_slices else 0.0
         if not (np.isfinite(future_tolerance) and future_tolerance >= 0.0):
             raise ValueError(f"future_tolerance must be >= 0, got {future_tolerance!r}")
         self._model = model
@@ -122,6 +140,21 @@ class OccupancyPredictor(LeafSystem):
             "horizon", BasicVector(1), self._calc_horizon, {self.xd_ticket()}
         )
 
+    def slice_times(self, now: float) -> tuple[np.ndarray, int]:
+        """The absolute slice times of a prediction at clock time ``now`` (s), the whole
+        stopping horizon's grid then the plan slices' (`grid_slice_times`), and the index
+        of the whole horizon's slice."""
+        if self._slices == 1:  # one horizon, the paper's: ``t + W`` itself
+            times = np.array([now + self._whole])
+        else:
+            times = grid_slice_times(now, now + self._whole, self._spacing)
+        whole = times.size - 1
+        if self._plan:
+            end = times[-1]
+            times = np.concatenate([times, grid_slice_times(end, end + self._plan,
+                                                            self._plan_spacing)])
+        return times, whole
+
     def predict(self, poses: HumanConfigurations, now: float) -> Occupancy:
         """The occupancy for ``poses`` at clock time ``now`` (fail safe: see the class)."""
         try:
@@ -133,7 +166,8 @@ class OccupancyPredictor(LeafSystem):
             if np.any(times > now + self._future_tolerance):
                 return Occupancy.invalid()
             ages = np.maximum(now - times, 0.0)
-            ahead = self._ahead  # (K + plan_slices,)
+            slice_times, whole = self.slice_times(now)
+            ahead = slice_times - now
             layers = [[] for _ in ahead]
             for p, age, human, body, margin, velocity, error in zip(
                 poses.configurations, ages, poses.ids, poses.bodies, poses.margins,
@@ -149,10 +183,10 @@ class OccupancyPredictor(LeafSystem):
                         model, p, age + ahead, self._base_model, human, self._settings,
                         motion), strict=True):
                     layer.extend(polytopes)
-            slices = tuple(OccupancySlice(now + offset, tuple(layer))
-                           for offset, layer in zip(ahead, layers, strict=True))
+            slices = tuple(OccupancySlice(float(time), tuple(layer))
+                           for time, layer in zip(slice_times, layers, strict=True))
             longest = float(ages.max() + ahead[-1]) if ages.size else 0.0
-            return Occupancy(polytopes=slices[self._whole].polytopes, horizon=longest, valid=True,
+            return Occupancy(polytopes=slices[whole].polytopes, horizon=longest, valid=True,
                              slices=slices)
         except Exception:  # noqa: BLE001 - any failure must stop the robot, not the diagram
             return Occupancy.invalid()
@@ -162,7 +196,8 @@ class OccupancyPredictor(LeafSystem):
             poses = self._poses.Eval(context)
         except Exception:  # noqa: BLE001 - e.g. an unconnected input: fail safe
             poses = HumanConfigurations.invalid()
-        occupancy = self.predict(poses, context.get_time())
+        occupancy = following(self.predict(poses, context.get_time()),
+                              context.get_abstract_state(self._occupancy).get_value())
         state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)
         state.get_mutable_discrete_state(self._horizon).SetFromVector([occupancy.horizon])
 
