@@ -68,7 +68,10 @@ class SlicedObstacles:
 
     def covers_the_same_humans(self, other) -> bool:
         """Whether ``other`` (an earlier occupancy) predicts the same humans' limbs, in the
-        same order: then, over the time both cover, the humans are inside both."""
+        same order: then, over the time both cover, the humans are inside both. The humans
+        are told apart by their polytopes' ``human`` labels (the pose source's ids): a
+        source whose ids do not follow a person from one update to the next (one person
+        leaving as another enters under the same id) must not be certified this way."""
         return (isinstance(other, SlicedObstacles) and other.finite and self.per_slice > 0
                 and other.per_slice == self.per_slice and other.labels == self.labels
                 and other.times.size > 0)
