@@ -54,10 +54,9 @@ def humans(count: int, rng) -> list:
     return polytopes
 
 
-def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6), plan=0.0, more=3,
-                  age=0.05):
-    """Slices of ``count`` workers ``distance`` m from the base, facing it, measured ``age``
-    s ago: slice k covers (0.5 + 1/30) k / K s ahead (the predictor's spacing), then ``more``
+def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6), plan=0.0, more=3):
+    """Slices of ``count`` workers ``distance`` m from the base, facing it, measured 0.05 s
+    ago: slice k covers (0.5 + 1/30) k / K s ahead (the predictor's spacing), then ``more``
     slices out to ``plan`` s longer (a planned slow-down's)."""
     from hrc_drake.human import HumanModel, predict_occupancies
 
@@ -74,7 +73,7 @@ def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6), plan=0.0, m
     ahead = (TS + 1 / 30) * np.arange(1, slices + 1) / slices
     if plan > 0.0:
         ahead = np.r_[ahead, ahead[-1] + plan * np.arange(1, more + 1) / more]
-    return [(offset, predict_occupancies(model, configurations, age + offset))
+    return [(offset, predict_occupancies(model, configurations, 0.05 + offset))
             for offset in ahead]
 
 
@@ -91,22 +90,14 @@ def bench_certificate(kinematics, path, slices: int, rng, slow_down: float = 0.0
     print(f"plane rows, {slices} slices{plan}: path table built in "
           f"{(time.perf_counter() - start) * 1e3:.0f} ms")
     for count in (1, 2, 4):
-        state = rng.bit_generator.state
         sliced = sliced_humans(count, slices, rng,
                                plan=max(slow_down - braking.stop_time, 0.0))
         start = time.perf_counter()
         obstacles = SlicedObstacles(sliced)
-        # The prediction before (the same workers measured one sensor period earlier), which
-        # the certificate also accepts (`MotionCertifier.certify`'s ``previous``).
-        after = np.random.default_rng()
-        after.bit_generator.state = state
-        earlier = SlicedObstacles(sliced_humans(count, slices, after,
-                                                plan=max(slow_down - braking.stop_time, 0.0),
-                                                age=0.05 + 1 / 30))
         stack = (time.perf_counter() - start) * 1e3
         print(f"{count} human(s): {sum(len(p) for _, p in sliced)} polytopes in {slices} "
               f"slices, stacked once per occupancy update in {stack:.2f} ms")
-        for solver, previous in [(s, p) for s in SOLVERS for p in (None, earlier)]:
+        for solver in SOLVERS:
             certifier = MotionCertifier(table, kinematics.clearance, braking, period,
                                         solver=solver, slow_down_time=slow_down)
             tau, applied, command = 0.0, 1.0, 1.0
@@ -118,7 +109,7 @@ def bench_certificate(kinematics, path, slices: int, rng, slow_down: float = 0.0
                 r_a, r_b, _, _ = kinematics.evaluate(path.value(tau).ravel())
                 result = certifier.command(now, tau, np.concatenate((r_a, r_b)), applied,
                                            pending, command, obstacles, False, 0.15,
-                                           2.0 * period, previous)
+                                           2.0 * period)
                 samples.append(time.perf_counter() - begin)
                 deltas.append(result.delta)
                 tau = (tau + applied * period) % path.end_time()
@@ -126,8 +117,7 @@ def bench_certificate(kinematics, path, slices: int, rng, slow_down: float = 0.0
                                         period, braking)
                 pending = np.append(pending[1:], command)
                 command = result.delta if applied > 0.0 or result.delta > 0.0 else 0.4
-            label = solver + (", with the previous" if previous is not None else "")
-            print(f"  {label:<30} one step {percentiles(samples)}   "
+            print(f"  {solver:<12} one step {percentiles(samples)}   "
                   f"delta min/mean {min(deltas):.3f}/{np.mean(deltas):.3f}")
 
 

@@ -1,7 +1,7 @@
 """Convex polytopes of predicted occupancy, as passed between systems."""
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -73,17 +73,12 @@ class Occupancy:
     humans can reach up to its time, and every slice lists the same limbs in the same
     order; ``polytopes`` are the slice of the whole stopping horizon (the last one,
     unless slices for a planned slow-down follow it: `OccupancyPredictor`).
-    ``previous`` is the valid prediction this one followed (`following`; its own
-    ``previous`` dropped), or None: from an older measurement, it too holds the humans
-    up to its slices' times, so the certificate may keep a motion clear of either
-    (`hrc_drake.safety.certification.MotionCertifier.certify`).
     """
 
     polytopes: tuple = ()
     horizon: float = 0.0
     valid: bool = True
     slices: tuple = ()
-    previous: "Occupancy | None" = None
 
     def __deepcopy__(self, memo):
         """Immutable: Drake clones abstract values by deep copy, and a copy may share it."""
@@ -93,15 +88,3 @@ class Occupancy:
     def invalid() -> "Occupancy":
         return Occupancy(valid=False)
 
-
-def following(occupancy: Occupancy, earlier) -> Occupancy:
-    """``occupancy`` with ``earlier`` (the one it replaces) as its ``previous``, when both
-    are valid and resolved in time; ``earlier`` itself if it is the same prediction (a
-    prediction stored again keeps its own previous); else ``occupancy`` alone. Only one
-    level is kept (``earlier``'s own ``previous`` is dropped), so nothing accumulates."""
-    if isinstance(earlier, Occupancy) and earlier.slices is occupancy.slices:
-        return earlier
-    if not (occupancy.valid and occupancy.slices and isinstance(earlier, Occupancy)
-            and earlier.valid and earlier.slices):
-        return occupancy
-    return replace(occupancy, previous=replace(earlier, previous=None))

@@ -66,16 +66,6 @@ class SlicedObstacles:
     planned slow-down follow it), the one ``min_distance`` is measured to.
     """
 
-    def covers_the_same_humans(self, other) -> bool:
-        """Whether ``other`` (an earlier occupancy) predicts the same humans' limbs, in the
-        same order: then, over the time both cover, the humans are inside both. The humans
-        are told apart by their polytopes' ``human`` labels (the pose source's ids): a
-        source whose ids do not follow a person from one update to the next (one person
-        leaving as another enters under the same id) must not be certified this way."""
-        return (isinstance(other, SlicedObstacles) and other.finite and self.per_slice > 0
-                and other.per_slice == self.per_slice and other.labels == self.labels
-                and other.times.size > 0)
-
     def __init__(self, slices: Sequence, static: Sequence = (), whole: int = -1):
         self.times = np.array([float(time) for time, _ in slices])
         if self.times.size and not np.all(np.diff(self.times) > 0.0):
@@ -85,9 +75,6 @@ class SlicedObstacles:
         if len(sizes) > 1:
             raise ValueError(f"every slice must hold the same polytopes, got sizes {sizes}")
         self.per_slice = sizes.pop() if sizes else 0
-        #: (human, limb) of each slice's polytopes (None for bare vertex arrays).
-        self.labels = tuple((getattr(p, "human", None), getattr(p, "limb", None))
-                            for p in (groups[0][1] if groups else ()))
         groups.append((STATIC, tuple(static)))
         arrays, group, index = [], [], []
         for k, polytopes in groups:
@@ -122,10 +109,6 @@ class SlicedObstacles:
         self.slice_ranges = tuple(
             np.array([self.ranges[k][i] for k in range(self.times.size)], dtype=np.int64)
             for i in (0, 1))
-
-
-#: No earlier occupancy (the kernel's arrays for none).
-_NOBODY = SlicedObstacles((), whole=0)
 
 
 class MotionCertifier:
@@ -166,15 +149,14 @@ class MotionCertifier:
         self.semantics = semantics
         self.solver = solver
         self._lp = ClpScalingLp() if solver == "clp" else None
-        self._memory = [np.zeros((0, 0, 3)), np.zeros((0, 0, 3))]
+        self._memory = np.zeros((0, 0, 3))
         self.segment_count = self.clearance.size
         if table.samples.shape[0] != 2 * self.segment_count:
             raise ValueError("the path table and the clearances disagree on the segments")
 
     def command(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
                 command: float, obstacles: SlicedObstacles, stopped: bool,
-                hysteresis: float, rise: float = np.inf,
-                previous: SlicedObstacles | None = None) -> ScalingResult:
+                hysteresis: float, rise: float = np.inf) -> ScalingResult:
         """This step's command, with the hysteresis (paper Sec. V) for a robot at rest.
 
         While the robot moves or brakes, any certified delta is taken (a slow-down, not a
@@ -184,24 +166,23 @@ class MotionCertifier:
         and stop again at the sensor rate. Arguments as `certify`.
         """
         pending = np.asarray(pending, dtype=float).reshape(-1)
-        pairs = (self.new_pairs(obstacles, previous) if isinstance(obstacles, SlicedObstacles)
-                 else None)
+        pairs = self.new_pairs(obstacles) if isinstance(obstacles, SlicedObstacles) else None
         at_rest = stopped and command <= 0.0 and applied <= 0.0 and not np.any(pending > 0.0)
         if at_rest and hysteresis > 0.0:
             margin = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
-                                  hysteresis, pairs=pairs, previous=previous)
+                                  hysteresis, pairs=pairs)
             if not margin.delta > 0.0:
                 return ScalingResult(0.0, margin.min_distance, margin.binding,
                                      "held by the hysteresis", margin.binding_slice)
         result = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
-                              pairs=pairs, previous=previous)
+                              pairs=pairs)
         if self.plan is None or not result.delta > 0.0:
             return result
         return self._follow_plan(result, now, tau, ends, applied, pending, command, obstacles,
-                                 rise, pairs, previous)
+                                 rise, pairs)
 
     def _follow_plan(self, certified: ScalingResult, now, tau, ends, applied, pending,
-                     command, obstacles, rise, pairs, previous) -> ScalingResult:
+                     command, obstacles, rise, pairs) -> ScalingResult:
         """The certified command, lowered to the planned slow-down where that asks for less.
 
         The plan: ``delta`` now, then a descent to rest at ``1 / slow_down_time`` per
@@ -213,8 +194,7 @@ class MotionCertifier:
         a policy needs no second solver).
         """
         planned = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
-                               stop=self.plan, closed_form=True, pairs=pairs,
-                               previous=previous)
+                               stop=self.plan, closed_form=True, pairs=pairs)
         descent = command - self.period / self.plan.stop_time
         delta = min(certified.delta, max(planned.delta, descent))
         if delta >= certified.delta:
@@ -232,8 +212,7 @@ class MotionCertifier:
     def certify(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
                 command: float, obstacles: SlicedObstacles, rise: float = np.inf,
                 extra_clearance: float = 0.0, stop: BrakingConfig | None = None,
-                closed_form: bool = False, pairs=None,
-                previous: SlicedObstacles | None = None) -> ScalingResult:
+                closed_form: bool = False, pairs=None) -> ScalingResult:
         """The largest certified ``delta`` in [0, 1] at clock time ``now``.
 
         ``tau`` is the path parameter now, ``ends`` (2m, 3) the segments' end points there
@@ -247,14 +226,7 @@ class MotionCertifier:
         ends after ``delta`` (default: the controller's own stop, ``braking``; the
         committed overrides always follow ``braking``); ``closed_form`` skips the LP
         solver; ``pairs`` (`new_pairs`) shares the pairs' distances and separating planes
-        between calls with the same ``ends``, ``obstacles`` and ``previous``. ``previous``
-        (optional) is the occupancy before ``obstacles``: if it covers the same humans
-        (`SlicedObstacles.covers_the_same_humans`), each slice's time window is certified
-        if the motion is clear of the new slice or of the earliest earlier slice that
-        reaches at least as late (the humans are inside both: a newer measurement
-        cannot widen what an older one already bounds, whatever the polytopes' fit);
-        beyond the earlier one's last slice, and for the rest, only ``obstacles`` counts.
-        ``binding`` names the
+        between calls with the same ``ends`` and ``obstacles``. ``binding`` names the
         slice's limb (or a static obstacle after the slice's polytopes); the slice is in
         ``binding_slice``; ``status`` is "ok", "at rest" (nothing committed, nothing
         certified above 0), or why delta is 0.
@@ -275,56 +247,29 @@ class MotionCertifier:
         if not rise >= 0.0:
             raise ValueError(f"rise must be >= 0, got {rise!r}")
         try:
-            if not obstacles.covers_the_same_humans(previous):
-                previous = None
             return self._certify(now, tau, ends, applied, pending, command, obstacles, rise,
-                                 extra_clearance, stop or self.braking, closed_form, pairs,
-                                 previous)
+                                 extra_clearance, stop or self.braking, closed_form, pairs)
         except Exception as error:  # fail safe: any trouble stops the robot
             return ScalingResult.failed(f"error: {type(error).__name__}: {error}")
 
-    def new_pairs(self, obstacles: SlicedObstacles, previous=None) -> tuple:
+    def new_pairs(self, obstacles: SlicedObstacles) -> tuple:
         """Room for every (segment, polytope) pair's distance (-1: not computed yet), GJK's
         separating plane and the remembered direction's plane (NaN: not yet), for
-        `certify`'s ``pairs``: those of ``obstacles``, then those of ``previous``."""
-        def room(count):
-            size = (self.segment_count, count)
-            return np.full(size, -1.0), np.zeros((*size, 4)), np.full((*size, 4), np.nan)
-        earlier = previous.count if isinstance(previous, SlicedObstacles) else 0
-        return room(obstacles.count) + room(earlier)
+        `certify`'s ``pairs``."""
+        size = (self.segment_count, obstacles.count)
+        return np.full(size, -1.0), np.zeros((*size, 4)), np.full((*size, 4), np.nan)
 
-    def _memory_for(self, obstacles: SlicedObstacles | None, which: int = 0) -> np.ndarray:
+    def _memory_for(self, obstacles: SlicedObstacles) -> np.ndarray:
         """The directions that certified furthest, per (segment, polytope), kept from step to
         step (`certify_motion`); any direction is a valid plane, so a new occupancy keeps
-        them as first guesses, and only a change in the number of polytopes starts over.
-        ``which``: 0 for the occupancy, 1 for the previous one."""
-        size = (self.segment_count, obstacles.count if obstacles is not None else 0, 3)
-        if self._memory[which].shape != size:
-            self._memory[which] = np.zeros(size)
-        return self._memory[which]
-
-    @staticmethod
-    def _earlier_ranges(constraints, obstacles: SlicedObstacles, previous) -> tuple:
-        """Per constraint, the polytopes of ``previous`` that also bound it ([begin, end);
-        empty for none): for a slice's window, the earliest earlier slice at least as late
-        as the slice; nothing for the rest, the cell, or beyond ``previous``'s last slice."""
-        begin, end, _, _, rest = constraints
-        o_begin = np.zeros(begin.size, dtype=np.int64)
-        o_end = np.zeros(begin.size, dtype=np.int64)
-        if previous is None or not obstacles.times.size:
-            return o_begin, o_end
-        slice_of = obstacles.group[np.minimum(begin, obstacles.count - 1)]
-        use = ~rest & (end > begin) & (slice_of >= 0)
-        times = obstacles.times[slice_of[use]]
-        later = np.searchsorted(previous.times, times, side="left")  # times[.] >= time
-        found = later < previous.times.size
-        rows = np.flatnonzero(use)[found]
-        o_begin[rows] = previous.slice_ranges[0][later[found]]
-        o_end[rows] = previous.slice_ranges[1][later[found]]
-        return o_begin, o_end
+        them as first guesses, and only a change in the number of polytopes starts over."""
+        size = (self.segment_count, obstacles.count, 3)
+        if self._memory.shape != size:
+            self._memory = np.zeros(size)
+        return self._memory
 
     def _certify(self, now, tau, ends, applied, pending, command, obstacles, rise, extra,
-                 stop, closed_form, pairs, previous):
+                 stop, closed_form, pairs):
         table = self.table
         profile = StopProfile(
             committed_overrides(applied, pending, command, self.period, self.braking),
@@ -335,12 +280,7 @@ class MotionCertifier:
         bounds = np.empty(count)
         pair_segment = np.empty(count, dtype=np.int64)
         pair_polytope = np.empty(count, dtype=np.int64)
-        pair_earlier = np.empty(count, dtype=np.bool_)
-        if pairs is None or pairs[3].shape[1] < (previous.count if previous else 0):
-            pairs = self.new_pairs(obstacles, previous)
-        exact, planes, recalled, o_exact, o_planes, o_recalled = pairs
-        o_begin, o_end = self._earlier_ranges(constraints, obstacles, previous)
-        other = previous if previous is not None else _NOBODY
+        exact, planes, recalled = pairs if pairs is not None else self.new_pairs(obstacles)
         clearance = self.clearance + extra
         offset = table.offset(tau)
         first = int(np.floor(offset / table.spacing))
@@ -349,10 +289,7 @@ class MotionCertifier:
                        obstacles.sizes, obstacles.low, obstacles.high, *constraints,
                        profile.committed, profile.cumulative, self.period, profile.down,
                        profile.final_override(upper), bounds, pair_segment, pair_polytope,
-                       exact, planes, self._memory_for(obstacles), recalled,
-                       other.vertices, other.starts, other.sizes, other.low, other.high,
-                       o_begin, o_end, o_exact, o_planes, self._memory_for(previous, 1),
-                       o_recalled, pair_earlier)
+                       exact, planes, self._memory_for(obstacles), recalled)
         # Each bound on the override x as a row on the command: delta <= b.
         rows = np.array([profile.command_bound(b) for b in bounds.tolist()])
         delta, status = self._solve(rows, upper, None if closed_form else self._lp)
@@ -370,13 +307,8 @@ class MotionCertifier:
         if rows.size and rows[tightest] < upper and rows[tightest] <= delta + 1e-9:
             polytope = pair_polytope[tightest]
             if polytope >= 0:
-                # An earlier occupancy's pair: the same limb (the same labels), named in
-                # this occupancy's slice whose window it bounds.
-                earlier = bool(pair_earlier[tightest])
-                limiting = previous if earlier else obstacles
-                binding = (int(pair_segment[tightest]), int(limiting.index[polytope]))
-                binding_slice = int(obstacles.group[constraints[0][tightest]] if earlier
-                                    else obstacles.group[polytope])
+                binding = (int(pair_segment[tightest]), int(obstacles.index[polytope]))
+                binding_slice = int(obstacles.group[polytope])
         return ScalingResult(delta, float(max(min_distance, 0.0)), binding, status,
                              binding_slice)
 

@@ -149,50 +149,11 @@ def step_constraints(times, now, period, keep_out, slice_begin, slice_end, stati
 
 
 @njit(cache=True)
-def scan_constraint(ends, clearance, samples, first, pad, reach, vertices, starts, sizes, low,
-                    high, begin, end, limit, exact, planes, memory, recalled, pair):
-    """The first sample (from ``first``, below ``limit``) at which some segment breaks the
-    separating-plane slack of one of polytopes ``begin..end``; ``limit`` when none does.
-    ``pair`` (2,) gets the limiting (segment, polytope), left as it is when none limits.
-    The pairs' caches as `certify_motion`'s."""
-    m = clearance.shape[0]
-    for j in range(begin, end):
-        block = vertices[starts[j]:starts[j] + sizes[j]]
-        for i in range(m):
-            if limit == 0:
-                return 0
-            if box_gap(ends, i, m, low, high, j) - clearance[i] >= reach[i, limit - 1]:
-                continue
-            found = -1
-            mem = memory[i, j]
-            if mem[0] != 0.0 or mem[1] != 0.0 or mem[2] != 0.0:
-                if np.isnan(recalled[i, j, 3]):
-                    support_along(block, mem, recalled[i, j])
-                found = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
-                                              np.inf, recalled[i, j], limit)
-            if found < limit:
-                if exact[i, j] < 0.0:
-                    exact[i, j] = separating_plane(ends, i, m, block, planes[i, j])
-                own = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
-                                            exact[i, j], planes[i, j], limit)
-                if own > found:
-                    found = own
-                    memory[i, j] = planes[i, j, :3]
-                    recalled[i, j] = planes[i, j]
-            if found < limit:
-                limit = found
-                pair[0], pair[1] = i, j
-    return limit
-
-
-@njit(cache=True)
 def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset,
                    vertices, starts, sizes, low, high,
                    c_begin, c_end, c_start, c_stop, c_rest,
                    committed, cumulative, period, down, x_up,
-                   bounds, pair_segment, pair_polytope, exact, planes, memory, recalled,
-                   o_vertices, o_starts, o_sizes, o_low, o_high, o_begin, o_end,
-                   o_exact, o_planes, o_memory, recalled_o, pair_other):
+                   bounds, pair_segment, pair_polytope, exact, planes, memory, recalled):
     """Runs every constraint of one step; returns the largest certified free-period
     override ``x`` (at most ``x_up``; below the ramp's lowest it certifies nothing).
 
@@ -213,12 +174,6 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
     GJK's plane from the current position, which may tilt towards the obstacle as the
     robot nears it, is computed only when the remembered one breaks too early, and
     remembered when it goes further.
-
-    The other occupancy (``o_*``: an earlier prediction of the same humans, stacked the
-    same way, with its own caches): where ``o_begin[c] < o_end[c]`` its polytopes
-    ``o_begin..o_end`` also hold everything the humans can reach over constraint c's
-    periods, so the motion is clear of them if it is clear of either set: c's bound is
-    the larger of the two (``pair_other[c]`` tells whose pair limits it).
     """
     m = clearance.shape[0]
     # Direction-free bound on each segment's travel over the first s + 1 samples.
@@ -232,14 +187,11 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
                          + (w[2] - ends[e, 2]) ** 2) ** 0.5 + pad[e]
                 far = max(far, moved)
             reach[i, s] = far
-    pair = np.full(2, -1, np.int64)
-    other = np.full(2, -1, np.int64)
     best = x_up
     for c in range(c_begin.shape[0]):
         bounds[c] = np.inf
         pair_segment[c] = -1
         pair_polytope[c] = -1
-        pair_other[c] = False
         if ramp_last_moving(committed, best, down) < c_start[c]:
             continue  # at rest by then, for every x up to the best so far
         if c_rest[c]:
@@ -248,23 +200,35 @@ def certify_motion(ends, clearance, samples, first, window, pad, spacing, offset
             best = min(best, bounds[c])
             continue
         need = ramp_progress(cumulative, c_stop[c], best, down, period)
-        checked = min(int(np.floor((offset + need) / spacing)) - first + 2, window)
-        pair[0], pair[1] = -1, -1
-        limit = scan_constraint(ends, clearance, samples, first, pad, reach, vertices,
-                                starts, sizes, low, high, c_begin[c], c_end[c], checked,
-                                exact, planes, memory, recalled, pair)
-        if limit < checked and o_begin[c] < o_end[c]:
-            other[0], other[1] = -1, -1
-            alternative = scan_constraint(ends, clearance, samples, first, pad, reach,
-                                          o_vertices, o_starts, o_sizes, o_low, o_high,
-                                          o_begin[c], o_end[c], checked, o_exact, o_planes,
-                                          o_memory, recalled_o, other)
-            if alternative > limit:
-                limit = alternative
-                pair[0], pair[1] = other[0], other[1]
-                pair_other[c] = True
+        limit = min(int(np.floor((offset + need) / spacing)) - first + 2, window)
+        checked = limit
+        for j in range(c_begin[c], c_end[c]):
+            block = vertices[starts[j]:starts[j] + sizes[j]]
+            for i in range(m):
+                if limit == 0:
+                    break
+                if box_gap(ends, i, m, low, high, j) - clearance[i] >= reach[i, limit - 1]:
+                    continue
+                found = -1
+                mem = memory[i, j]
+                if mem[0] != 0.0 or mem[1] != 0.0 or mem[2] != 0.0:
+                    if np.isnan(recalled[i, j, 3]):
+                        support_along(block, mem, recalled[i, j])
+                    found = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
+                                                  np.inf, recalled[i, j], limit)
+                if found < limit:
+                    if exact[i, j] < 0.0:
+                        exact[i, j] = separating_plane(ends, i, m, block, planes[i, j])
+                    own = first_breaking_sample(ends, i, m, clearance, samples, first, pad,
+                                                exact[i, j], planes[i, j], limit)
+                    if own > found:
+                        found = own
+                        memory[i, j] = planes[i, j, :3]
+                        recalled[i, j] = planes[i, j]
+                if found < limit:
+                    limit = found
+                    pair_segment[c], pair_polytope[c] = i, j
         if limit < checked:
-            pair_segment[c], pair_polytope[c] = pair[0], pair[1]
             # Up to half a spacing past the last sample that holds: the table's pad
             # covers every point within half a spacing of a sample.
             budget = (first + limit - 0.5) * spacing - offset - _STRICT

@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from hrc_drake.human.polytope import Occupancy, following
+from hrc_drake.human.polytope import Occupancy
 from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.realtime import STEP_GATE, LatestSlot
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
@@ -122,9 +122,7 @@ class BackgroundOccupancyPredictor(LeafSystem):
             return HumanConfigurations.invalid()
 
     def _store(self, state, occupancy: Occupancy) -> None:
-        held = state.get_mutable_abstract_state(self._occupancy)
-        occupancy = following(occupancy, held.get_value())  # carries the one it replaces
-        held.set_value(occupancy)
+        state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)
         state.get_mutable_discrete_state(self._horizon).SetFromVector([occupancy.horizon])
 
     def _initialize(self, context, state):

@@ -13,12 +13,7 @@ from hrc_drake.human.occupancy import (
     predict_occupancies,
     predict_occupancy_slices,
 )
-from hrc_drake.human.polytope import (
-    Occupancy,
-    OccupancySlice,
-    following,
-    grid_slice_times,
-)
+from hrc_drake.human.polytope import Occupancy, OccupancySlice, grid_slice_times
 from hrc_drake.human.poses import HumanConfigurations
 
 
@@ -43,10 +38,9 @@ class OccupancyPredictor(LeafSystem):
     slices (`grid_slice_times`; with K = 1 the one slice is at ``t + W``, the paper's
     horizon, relative to the step as its rows need). So consecutive predictions share
     their slice times: what the humans can reach by a shared time, seen from a newer
-    measurement, lies inside what the older one allowed, and the certificate may keep a
-    motion clear of either (``Occupancy.previous``; the fitted polytopes alone are not
-    nested: a newer one reached up to 0.12 m past the older at a shared time for a
-    person standing still). Slice times relative to ``t`` moved a period later at every
+    measurement, lies inside what the older one allowed (the fitted polytopes are not
+    exactly nested: a newer one reached up to 0.12 m past the older at a shared time for
+    a person standing still). Slice times relative to ``t`` moved a period later at every
     update, each slice then reaching further than the one it replaced, and a stop
     certified just before an update was often not certified after it.
     With ``plan_horizon`` > ``stopping_time``, more slices follow for another
@@ -59,8 +53,7 @@ class OccupancyPredictor(LeafSystem):
     (``HumanConfigurations.base_velocity_errors`` finite) has each slice's walk capped by
     what ``motion``'s acceleration and speed limits allow from it
     (:mod:`hrc_drake.human.base_motion`); the others keep the base model alone.
-    The occupancy held carries the valid one it replaced (``Occupancy.previous``,
-    `following`). Fail safe: invalid poses, a measurement more than
+    Fail safe: invalid poses, a measurement more than
     ``future_tolerance`` ahead of the clock, or any error give
     ``Occupancy.invalid()``, which stops the robot.
 
@@ -196,8 +189,7 @@ class OccupancyPredictor(LeafSystem):
             poses = self._poses.Eval(context)
         except Exception:  # noqa: BLE001 - e.g. an unconnected input: fail safe
             poses = HumanConfigurations.invalid()
-        occupancy = following(self.predict(poses, context.get_time()),
-                              context.get_abstract_state(self._occupancy).get_value())
+        occupancy = self.predict(poses, context.get_time())
         state.get_mutable_abstract_state(self._occupancy).set_value(occupancy)
         state.get_mutable_discrete_state(self._horizon).SetFromVector([occupancy.horizon])
 

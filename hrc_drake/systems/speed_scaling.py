@@ -64,9 +64,7 @@ class SpeedScaling(LeafSystem):
     slow-down, not a stop). ``min_distance`` is the smallest ``max(0, dist -
     clearance)`` over the whole horizon's polytopes and the cell (m; inf with none);
     ``binding`` is [segment, polytope, slice] of the row that limits delta, -1 where none
-    does (the slice is -1 with the paper's rows). With plane rows the occupancy's
-    ``previous`` (the prediction it replaced) is certified against too: a motion clear of
-    either's slice over a window is clear of the humans (`MotionCertifier.certify`).
+    does (the slice is -1 with the paper's rows).
 
     Fail safe: an invalid occupancy, one predicted over a horizon shorter than
     ``config.stopping_time``, an unconnected input, non-finite ``q``, ``v_nominal``,
@@ -156,16 +154,6 @@ class SpeedScaling(LeafSystem):
         state = context.get_discrete_state(self._state).get_value()
         output.SetFromVector(state[[BINDING_SEGMENT, BINDING_POLYTOPE, BINDING_SLICE]])
 
-    def _sliced(self, occupancy: Occupancy) -> SlicedObstacles:
-        """``occupancy``'s slices and the cell's, stacked for the certificate."""
-        slices = occupancy.slices or (
-            ((float("inf"), occupancy.polytopes),) if occupancy.polytopes else ())
-        pairs = [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices]
-        # The whole stopping horizon's slice (plan slices may follow it).
-        whole = next((k for k, (_, polytopes) in enumerate(pairs)
-                      if polytopes is occupancy.polytopes), -1)
-        return SlicedObstacles(pairs, self._static, whole)
-
     def _calc_prepared(self, context, value) -> None:
         """The cache entry: the occupancy's polytopes and the cell's stacked for the solver
         (None for an invalid occupancy, which `_scaling` refuses before reading this)."""
@@ -173,9 +161,13 @@ class SpeedScaling(LeafSystem):
         if not isinstance(occupancy, Occupancy) or not occupancy.valid:
             value.set_value(None)
         elif self._plane:
-            earlier = occupancy.previous
-            value.set_value((self._sliced(occupancy),
-                             self._sliced(earlier) if earlier is not None else None))
+            slices = occupancy.slices or (
+                ((float("inf"), occupancy.polytopes),) if occupancy.polytopes else ())
+            pairs = [(s.time, s.polytopes) if hasattr(s, "time") else s for s in slices]
+            # The whole stopping horizon's slice (plan slices may follow it).
+            whole = next((k for k, (_, polytopes) in enumerate(pairs)
+                          if polytopes is occupancy.polytopes), -1)
+            value.set_value(SlicedObstacles(pairs, self._static, whole))
         else:
             value.set_value(PreparedObstacles(tuple(occupancy.polytopes) + self._static))
 
@@ -202,11 +194,10 @@ class SpeedScaling(LeafSystem):
         tau = float(ports[3].Eval(context)[0])
         controller = np.asarray(ports[4].Eval(context), dtype=float)
         rate = self._config.max_rise_rate
-        obstacles, earlier = obstacles
         return self._certifier.command(
             context.get_time(), tau, np.concatenate((r_a, r_b)), controller[0], controller[1:],
             previous_delta, obstacles, stopped, self._config.hysteresis_threshold,
-            rate * self._period if rate > 0.0 else np.inf, earlier)
+            rate * self._period if rate > 0.0 else np.inf)
 
     def _update(self, context, discrete_state):
         state = context.get_discrete_state(self._state).get_value()
