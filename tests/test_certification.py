@@ -309,6 +309,11 @@ def predictor(base_model: str, sensor_period: float, slices: int) -> OccupancyPr
     return PREDICTORS[key]
 
 
+def sliced(occupancy) -> SlicedObstacles:
+    """An occupancy's slices for the certificate."""
+    return SlicedObstacles([(s.time, s.polytopes) for s in occupancy.slices])
+
+
 def body_clearance(ends, p) -> float:
     worst = np.inf
     for vertices in MODEL.limb_vertices(p).values():
@@ -362,14 +367,13 @@ def test_no_admissible_human_touches_the_moving_robot(case):
             predicted = max(now - sensor_period, 0.0)
             measured = max(predicted - sensor_period, 0.0) - latency
             poses = HumanConfigurations(motion(measured)[None], np.array([measured]))
-            occupancy = prediction.predict(poses, predicted)
-            obstacles = SlicedObstacles([(s.time, s.polytopes) for s in occupancy.slices])
+            obstacles = sliced(prediction.predict(poses, predicted))
         ends = ends_at(tau)
         result = certifier.command(now, tau, ends, applied, pending, command, obstacles,
                                    stopped, 0.15, 2.0 * PERIOD)
         if applied > 0.0:
-            following = ends_at(tau + applied * PERIOD)
-            for robot in (ends, following):
+            after = ends_at(tau + applied * PERIOD)
+            for robot in (ends, after):
                 for t in (now, now + PERIOD):
                     assert body_clearance(robot, motion(t)) > 0.0, (now, semantics)
         tau += applied * PERIOD
@@ -377,3 +381,66 @@ def test_no_admissible_human_touches_the_moving_robot(case):
         pending = pending[1:] + [command]
         command = result.delta
         stopped = command <= 0.0
+
+
+def follow_updates(case) -> list:
+    """The loop of `test_no_admissible_human_touches_the_moving_robot` from full speed, with
+    a prediction at every sensor update made at that update (measured ``latency`` earlier,
+    or held at the first measurement: a tracker that stopped delivering); the steps (time,
+    status) at which a step after a certified one certified nothing."""
+    base_model, p0, segments, tau, rate, latency, held = case
+    motion = admissible_motion(MODEL, p0, segments, base_model)
+    sensor_period = 1.0 / rate
+    certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD)
+    prediction = predictor(base_model, sensor_period, 6)
+    applied, pending, command, stopped = 1.0, [1.0] * PENDING, 1.0, False
+    certified, lost = False, []  # nothing certified before the first step
+    steps_per_update = int(round(sensor_period / PERIOD))
+    for step in range(int(1.5 / PERIOD)):
+        now = step * PERIOD
+        if step % steps_per_update == 0:
+            measured = 0.0 if held else max(now - latency, 0.0)
+            poses = HumanConfigurations(motion(measured)[None], np.array([measured]))
+            obstacles = sliced(prediction.predict(poses, now))
+        result = certifier.command(now, tau, ends_at(tau), applied, pending, command,
+                                   obstacles, stopped, 0.15, 2.0 * PERIOD)
+        if certified and result.status.startswith("no certified motion"):
+            lost.append((round(now, 3), result.status))
+        certified = result.status == "ok"
+        tau += applied * PERIOD
+        applied = step_override(applied, pending[0], PERIOD, BRAKING)
+        pending = pending[1:] + [command]
+        command = result.delta
+        stopped = command <= 0.0
+    return lost
+
+
+#: A person standing still whose tracker stopped delivering (the measurement held): (pose,
+#: tau, sensor rate, latency). With slice times relative to each prediction each of these
+#: lost the certified continuation at an update (at 0.38, 0.27 and 0.16 s).
+HELD_STANDING = [
+    ([3.1844, 1.4475, 3.2496, 0.0, 0.348, 0.7793, 0.0, 3.1416, 0.7181, 0.6754, 0.0, 3.1416],
+     3.1392, 30.0, 0.0493),
+    ([1.6335, 2.7965, 3.606, 0.0, 0.566, 0.001, 0.0, 3.1416, 0.4027, 0.3493, 0.0, 3.1416],
+     1.626, 15.0, 0.0325),
+    ([1.1801, -2.3194, 2.2721, 0.0, 0.5083, 0.3012, 0.0, 3.1416, 0.6388, 0.1552, 0.0, 3.1416],
+     3.1237, 30.0, 0.0798),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pose, tau, rate, latency", HELD_STANDING)
+def test_an_occupancy_update_keeps_the_certified_continuation(pose, tau, rate, latency):
+    """Recursive feasibility across predictions: the step after a certified one certifies
+    at least its stop, though a new prediction came in between. With slice times relative
+    to each prediction (each update moved them a period later, each slice reaching
+    further) these steps certified nothing: the "crash" from speed to 0 with no slow-down.
+    (Drawn cases, hypothesis: relative times lost it in 10 of 60 draws of a person standing
+    still, the grid in none of 120; but the grid is not enough for every draw: the fitted
+    polytopes are not nested in time, a newer prediction of a shared time reached up to
+    0.12 m past the older, and some draws, moving or standing, still lose it.)"""
+    still = [MotionSegment(1.5, [0.0] * 10, 0.0, 0.0)]
+    pose = np.array(pose)
+    pose[[7, 11]] = np.pi  # elbows straight (rounded above)
+    case = ("unicycle", pose, still, tau, rate, latency, True)
+    assert follow_updates(case) == []

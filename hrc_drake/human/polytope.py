@@ -1,5 +1,6 @@
 """Convex polytopes of predicted occupancy, as passed between systems."""
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,6 +26,30 @@ class Polytope:
     def __deepcopy__(self, memo):
         """Immutable: Drake clones abstract values by deep copy, and a copy may share it."""
         return self
+
+
+def grid_slice_times(begin: float, end: float, spacing: float) -> np.ndarray:
+    """Absolute slice times from ``begin`` to at least ``end`` on a fixed grid of the
+    clock: the multiples of ``spacing`` in ``(begin, end']``, ``end'`` the first multiple
+    at or after ``end`` (s).
+
+    On the grid, consecutive predictions share their slice times (all of the older's
+    still ahead, its last included): what the humans can reach by a shared time, seen
+    from a newer measurement, lies inside what the older one allowed, so a motion certified
+    against the older can stay certified (`OccupancyPredictor`). Slice times relative to
+    each prediction's own clock time move with it, each slice then reaching a little later
+    than the one it replaces. A multiple within ``1e-9`` spacings of ``begin`` is left out
+    (no slice at the prediction's own time), one within ``1e-9`` spacings of ``end`` is
+    ``end'``.
+    """
+    if not (np.isfinite(begin) and np.isfinite(end) and end > begin):
+        raise ValueError(f"need finite begin < end, got {begin!r} and {end!r}")
+    if not (np.isfinite(spacing) and spacing > 0.0):
+        raise ValueError(f"spacing must be > 0, got {spacing!r}")
+    tolerance = 1e-9
+    first = math.floor(begin / spacing + tolerance) + 1
+    last = max(math.ceil(end / spacing - tolerance), first)
+    return spacing * np.arange(first, last + 1, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -62,3 +87,4 @@ class Occupancy:
     @staticmethod
     def invalid() -> "Occupancy":
         return Occupancy(valid=False)
+

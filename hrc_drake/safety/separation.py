@@ -35,6 +35,11 @@ KERNEL_SOURCES = {"safety/gjk.py": "93b965b8abd36438", "robot/ramp.py": "8d79b48
 _STRICT = 1e-9
 
 
+#: Periods by which a slice time may fall short of a period's start and still count as in
+#: it (`step_constraints`): 4e-12 s at 4 ms, in which a person moves less than 1e-11 m.
+_PERIOD_ROUNDING = 1e-9
+
+
 @njit(cache=True)
 def box_gap(ends, i, m, low, high, j) -> float:
     """Distance between segment i's bounding box and polytope j's (a lower bound on theirs)."""
@@ -114,7 +119,11 @@ def step_constraints(times, now, period, keep_out, slice_begin, slice_end, stati
     last period, rest only) arrays. The slices the motion may touch (each from the period
     holding the previous slice's time; for keep_out only the last, over all the motion),
     rest from the period holding the last slice's time (nothing is known beyond it), and
-    the static cell over the whole motion. No slices (nobody in the cell): the cell only."""
+    the static cell over the whole motion. No slices (nobody in the cell): the cell only.
+    A slice time within `_PERIOD_ROUNDING` periods of a period's start counts as in that
+    period: on the clock's grid a slice time is often a whole number of periods ahead,
+    and the quotient's rounding must not move it a period earlier at one step and not at
+    the next (the step after a certified stop then certified nothing)."""
     count = times.shape[0]
     size = (count + 2) if count else 1
     begin = np.zeros(size, np.int64)
@@ -126,7 +135,7 @@ def step_constraints(times, now, period, keep_out, slice_begin, slice_end, stati
     if count:
         previous = -1
         for k in range(count):
-            steps = int(np.floor((times[k] - now) / period))
+            steps = int(np.floor((times[k] - now) / period + _PERIOD_ROUNDING))
             if (keep_out and k == count - 1) or (not keep_out and steps >= 0):
                 begin[c], end[c], stop[c] = slice_begin[k], slice_end[k], steps
                 start[c] = 0 if keep_out or k == 0 or previous < 0 else previous

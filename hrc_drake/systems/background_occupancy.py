@@ -22,7 +22,8 @@ class BackgroundOccupancyPredictor(LeafSystem):
     takes the newest prediction the worker has finished into state. The worker predicts
     as an ``OccupancyPredictor`` with period ``period + max_lag`` would at ``r``: each
     human's occupancy over ``stopping_time + (r - times[i]) + period + max_lag``, slice
-    times absolute (``r + (stopping_time + period + max_lag) k / K``). The update uses a
+    times absolute (on the clock's fixed grid, up to ``r + stopping_time + period +
+    max_lag``: `OccupancyPredictor`). The update uses a
     prediction requested at ``r`` only while ``t - r <= max_lag``; it then covers
     ``[t, t + period + stopping_time]`` like a prediction made in the step at ``t``
     would, so it is sound, larger by what the humans can move in ``max_lag``. An older
