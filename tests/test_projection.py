@@ -30,7 +30,7 @@ def test_recovers_tau_near_the_hint(tau, drift):
     # Of the points with these joints, the one nearest the hint (ahead preferred) is
     # chosen: the true one unless its mirror image is as near to the hint.
     def preference(t):
-        return float(_tie_break(np.array((t - hint + CYCLE / 2) % CYCLE - CYCLE / 2)))
+        return _tie_break((t - hint + CYCLE / 2) % CYCLE - CYCLE / 2)
 
     assert preference(result.tau) <= preference(tau) + 1e-15
     if preference(CYCLE - tau) > 1.5 * preference(tau) + 1e-12:
@@ -91,7 +91,8 @@ def test_the_same_joints_and_hint_again_give_the_same_projection_without_a_searc
     q = np.asarray(PATH.value(2.3)).reshape(-1)
     first = projector.project(q, 2.2)
     searched = []
-    projector._refine = lambda *args: searched.append(args) or 0.0  # a search would show
+    search = projector._project
+    projector._project = lambda *args: searched.append(args) or search(*args)  # a search shows
     assert projector.project(q.copy(), 2.2) is first and not searched
     moved = projector.project(q + 1e-6, 2.2)  # other joints: searched again
     assert searched and moved is not first

@@ -9,12 +9,14 @@ the whole path when nothing close enough is found there. A dwell (the robot
 standing still on the path) cannot be told apart by the joints: among equally
 near points the one nearest the hint is kept.
 
-Everything per call is numpy on precomputed samples: a coarse search over the
-dense samples, then two zoom-ins on cubic Hermite interpolants built from the
-sampled positions and velocities (exact for a cubic spline between its breaks),
-finished by the vertex of a parabola through the three nearest grid points. A call
-with the same joints and hint as the one before (a robot at rest, in every control
-period) returns that call's result.
+Each call is one compiled kernel (`project_onto_samples`) on precomputed samples: a
+coarse search over the dense samples, then two zoom-ins on cubic Hermite interpolants
+built from the sampled positions and velocities (exact for a cubic spline between its
+breaks), finished by the vertex of a parabola through the three nearest grid points. It
+runs in every control period of a moving robot (`Irc5Output`): as numpy's small array
+operations it took 0.45 ms p50 a call, a fifth of the runner's step. A call with the
+same joints and hint as the one before (a robot at rest, in every control period)
+returns that call's result.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from hrc_drake.robot.path import cycle_of
 
@@ -34,14 +37,84 @@ _BEHIND_WEIGHT = 4.0
 _ZOOM_POINTS = 65
 
 
-def _tie_break(offset: np.ndarray) -> np.ndarray:
-    return _TIE_BREAK * offset**2 * np.where(offset < 0.0, _BEHIND_WEIGHT, 1.0)
+@njit(cache=True)
+def _tie_break(offset: float) -> float:
+    return _TIE_BREAK * offset * offset * (_BEHIND_WEIGHT if offset < 0.0 else 1.0)
 
 
-def _hermite_basis(s: np.ndarray) -> np.ndarray:
-    """Cubic Hermite basis at s in [0, 1]: columns for q0, h*v0, q1, h*v1."""
-    s2, s3 = s * s, s * s * s
-    return np.stack([2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2], axis=-1)
+@njit(cache=True)
+def _cyclic_offset(tau: float, hint: float, cycle: float) -> float:
+    """Signed cyclic offset of ``tau`` from ``hint``, in [-cycle/2, cycle/2)."""
+    return (tau - hint + 0.5 * cycle) % cycle - 0.5 * cycle
+
+
+@njit(cache=True)
+def _interpolated_cost(tau, q, controls, t0, spacing, hint, has_hint, cycle):
+    """Squared joint distance from ``q`` of the Hermite interpolant at ``tau`` (wrapped
+    onto the cycle), plus the tie-break towards the hint."""
+    position = (tau - t0) / spacing
+    start = np.floor(position)
+    interval = int(start) % controls.shape[0]
+    u = position - start
+    u2, u3 = u * u, u * u * u
+    b0, b1, b2, b3 = 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2
+    cost = 0.0
+    for j in range(q.shape[0]):
+        c = controls[interval]
+        value = b0 * c[0, j] + b1 * c[1, j] + b2 * c[2, j] + b3 * c[3, j]
+        cost += (value - q[j]) ** 2
+    if has_hint:
+        cost += _tie_break(_cyclic_offset(tau, hint, cycle))
+    return cost
+
+
+@njit(cache=True)
+def project_onto_samples(q, samples, taus, controls, t0, spacing, cycle, hint, has_hint,
+                         window, tolerance, zoom_points):
+    """(tau, local) for joints ``q`` (module docstring): the nearest sample, or with a hint
+    the nearest within ``window`` of it if that one is within ``tolerance`` (``local``);
+    then two zoom stages of ``zoom_points`` over the Hermite interpolant of ``controls``
+    (count, 4, n) and a parabola's vertex. ``tau`` is not wrapped."""
+    count, n = samples.shape
+    squared = np.empty(count)
+    index = 0
+    for i in range(count):
+        total = 0.0
+        for j in range(n):
+            total += (samples[i, j] - q[j]) ** 2
+        squared[i] = total
+        if total < squared[index]:
+            index = i
+    local = False
+    if has_hint:
+        candidate, best_cost = -1, np.inf
+        for i in range(count):
+            offset = _cyclic_offset(taus[i], hint, cycle)
+            if abs(offset) <= window:
+                cost = squared[i] + _tie_break(offset)
+                if cost < best_cost:
+                    candidate, best_cost = i, cost
+        if candidate >= 0 and squared[candidate] <= tolerance * tolerance:
+            index, local = candidate, True
+    tau, half = taus[index], spacing
+    costs = np.empty(zoom_points)
+    best, step = 0, 0.0
+    for _ in range(2):
+        step = 2.0 * half / (zoom_points - 1)
+        first = tau - half
+        best = 0
+        for g in range(zoom_points):
+            costs[g] = _interpolated_cost(first + g * step, q, controls, t0, spacing, hint,
+                                          has_hint, cycle)
+            if costs[g] < costs[best]:
+                best = g
+        tau, half = first + best * step, step
+    if 0 < best < zoom_points - 1:  # the vertex of the parabola through the three
+        left, centre, right = costs[best - 1], costs[best], costs[best + 1]
+        curvature = left - 2.0 * centre + right
+        if curvature > 0.0:
+            tau += 0.5 * (left - right) / curvature * step
+    return tau, local
 
 
 @dataclass(frozen=True)
@@ -85,10 +158,10 @@ class PathProjector:
             ],
             axis=1,
         )  # (count, 4, n)
-        self._around = np.linspace(-1.0, 1.0, _ZOOM_POINTS)
         self.window = window
         self.tolerance = tolerance
         self._last = None  # ((q bytes, hint), Projection) of the latest call
+        self._project(self._samples[0], None)  # the kernel compiled (or loaded) here, not in a step
 
     @property
     def cycle(self) -> float:
@@ -110,46 +183,10 @@ class PathProjector:
         return projection
 
     def _project(self, q: np.ndarray, hint: float | None) -> Projection:
-        squared = np.sum((self._samples - q) ** 2, axis=1)
-        index, local = int(np.argmin(squared)), False
-        if hint is not None:
-            offset = self._offset(self._taus, hint)
-            cost = np.where(np.abs(offset) <= self.window, squared + _tie_break(offset), np.inf)
-            candidate = int(np.argmin(cost))
-            if np.isfinite(cost[candidate]) and squared[candidate] <= self.tolerance**2:
-                index, local = candidate, True
-        tau = self.wrap(self._refine(q, index, hint))
+        tau, local = project_onto_samples(
+            q, self._samples, self._taus, self._controls, self._t0, self._spacing,
+            self._cycle, 0.0 if hint is None else hint, hint is not None, self.window,
+            self.tolerance, _ZOOM_POINTS)
+        tau = self.wrap(tau)
         distance = float(np.linalg.norm(np.asarray(self._path.value(tau)).reshape(-1) - q))
-        return Projection(tau=float(tau), distance=distance, local=local)
-
-    def _refine(self, q: np.ndarray, index: int, hint: float | None) -> float:
-        """Nearest point within one sample spacing of sample ``index``, in two zoom stages."""
-        tau, half = self._taus[index], self._spacing
-        for _ in range(2):
-            taus = tau + half * self._around
-            cost = self._cost(self._interpolate(taus), taus, q, hint)
-            best = int(np.argmin(cost))
-            tau, half = taus[best], half / (_ZOOM_POINTS - 1) * 2.0
-        if 0 < best < _ZOOM_POINTS - 1:  # the vertex of the parabola through the three
-            left, centre, right = cost[best - 1 : best + 2]
-            curvature = left - 2.0 * centre + right
-            if curvature > 0.0:
-                return float(tau + 0.5 * (left - right) / curvature * (taus[1] - taus[0]))
-        return float(tau)
-
-    def _interpolate(self, taus: np.ndarray) -> np.ndarray:
-        """The Hermite interpolant at any ``taus`` (wrapped onto the cycle)."""
-        position = (taus - self._t0) / self._spacing
-        start = np.floor(position)
-        intervals = start.astype(int) % len(self._taus)
-        return np.einsum("gk,gkn->gn", _hermite_basis(position - start), self._controls[intervals])
-
-    def _cost(self, values, taus, q, hint) -> np.ndarray:
-        cost = np.sum((values - q) ** 2, axis=1)
-        if hint is not None:
-            cost = cost + _tie_break(self._offset(taus, hint))
-        return cost
-
-    def _offset(self, tau, hint: float):
-        """Signed cyclic offset of ``tau`` from ``hint``, in [-cycle/2, cycle/2)."""
-        return (tau - hint + 0.5 * self._cycle) % self._cycle - 0.5 * self._cycle
+        return Projection(tau=float(tau), distance=distance, local=bool(local))
