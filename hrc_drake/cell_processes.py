@@ -141,11 +141,7 @@ class ControllerProcess:
     def stop(self, timeout: float = 5.0) -> None:
         """Stop the controller (its sockets and log closed), waiting up to ``timeout``."""
         self._stop.set()
-        if self._process.pid is not None:
-            self._process.join(timeout)
-            if self._process.is_alive():
-                self._process.terminate()
-                self._process.join(1.0)
+        _end(self._process, timeout)
         self._receive.close()
 
     def __enter__(self) -> "ControllerProcess":
@@ -153,6 +149,15 @@ class ControllerProcess:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def _end(process, timeout: float) -> None:
+    """Wait up to ``timeout`` s for a started child asked to stop, then terminate it."""
+    if process.pid is not None:
+        process.join(timeout)
+        if process.is_alive():
+            process.terminate()
+            process.join(1.0)
 
 
 class TrackerProcess:
@@ -182,11 +187,7 @@ class TrackerProcess:
     def stop(self, timeout: float = 5.0) -> None:
         """Stop streaming (within a frame), waiting up to ``timeout`` s, then end it."""
         self._stop.set()
-        if self._process.pid is not None:
-            self._process.join(timeout)
-            if self._process.is_alive():
-                self._process.terminate()
-                self._process.join(1.0)
+        _end(self._process, timeout)
 
     def __enter__(self) -> "TrackerProcess":
         return self.start()
