@@ -100,6 +100,25 @@ def test_at_rest_it_restarts_only_with_room_to_spare():
     assert step(context)[0] > 0.0
 
 
+def test_after_a_stop_it_waits_for_room_to_spare_while_the_delay_line_still_moves_it():
+    """A creep's own overrides still in the delay line do not release the hysteresis: without
+    the margin the robot restarted and stopped again every 0.1 s beside a worker."""
+    creep = 0.03
+    context = SYSTEM.CreateDefaultContext()
+    fix(context, [ahead(0.2)], applied=creep, command=0.0)
+    state = context.get_mutable_discrete_state_vector()
+    state.SetAtIndex(2, 0.0)  # not stopped: the same inputs certify a motion
+    assert step(context)[0] > 0.0
+    fix(context, [ahead(0.2)], applied=creep, command=0.0)
+    context.get_mutable_discrete_state_vector().SetAtIndex(2, 1.0)  # stopped
+    assert step(context)[0] == 0.0
+    assert context.get_discrete_state_vector().GetAtIndex(2) == 1.0
+    fix(context, [ahead(0.2 + SafetyConfig().hysteresis_threshold + 0.3)], applied=creep,
+        command=0.0)
+    context.get_mutable_discrete_state_vector().SetAtIndex(2, 1.0)
+    assert step(context)[0] > 0.0  # room to spare: released
+
+
 @pytest.mark.parametrize("case", ["no controller state", "nan tau", "invalid occupancy",
                                   "nan vertices", "short horizon"])
 def test_failures_give_zero(case):

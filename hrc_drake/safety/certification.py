@@ -157,18 +157,19 @@ class MotionCertifier:
     def command(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
                 command: float, obstacles: SlicedObstacles, stopped: bool,
                 hysteresis: float, rise: float = np.inf) -> ScalingResult:
-        """This step's command, with the hysteresis (paper Sec. V) for a robot at rest.
+        """This step's command, with the hysteresis (paper Sec. V) after a stop.
 
-        While the robot moves or brakes, any certified delta is taken (a slow-down, not a
-        stop). Once it is at rest (``stopped``: the last command was 0, and nothing is left
-        in the controller's delay line), it restarts only when a motion is certified with
-        every clearance raised by ``hysteresis`` (m): room to spare, so it does not restart
-        and stop again at the sensor rate. Arguments as `certify`.
+        While the robot runs, any certified delta is taken (a slow-down, not a stop). Once
+        the command has been 0 (``stopped``), it rises again only when a motion is
+        certified with every clearance raised by ``hysteresis`` (m): room to spare, so it
+        does not restart and stop again at the sensor rate. That holds while the stop's
+        overrides are still in the controller's delay line too: released there without the
+        margin, each creep's own overrides kept the next creep from waiting for it (the
+        suite's `beside_cell_arms` restarted 121 times in 30 s, each creep under 0.06 and
+        stopped again 20-30 ms later; 5 with the margin). Arguments as `certify`.
         """
-        pending = np.asarray(pending, dtype=float).reshape(-1)
         pairs = self.new_pairs(obstacles) if isinstance(obstacles, SlicedObstacles) else None
-        at_rest = stopped and command <= 0.0 and applied <= 0.0 and not np.any(pending > 0.0)
-        if at_rest and hysteresis > 0.0:
+        if stopped and command <= 0.0 and hysteresis > 0.0:
             margin = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
                                   hysteresis, pairs=pairs)
             if not margin.delta > 0.0:
