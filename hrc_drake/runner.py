@@ -271,8 +271,12 @@ def run_deployment(scenario: Scenario, stop: StopRequest, announce=print,
             handles.logger.close_stream()
     summary = summarize(log, scenario.control_period)
     summary.update(stats.as_dict())
+    # Wall time (the pass's latency, with its waits for the control step) and CPU time (the
+    # pass's own work): in a 30-minute soak, fit p50 21.7 ms wall for 0.5 ms of work.
     summary.update(_percentiles("fit", hardware.pose_source.compute_times))
+    summary.update(_percentiles("fit_cpu", hardware.pose_source.cpu_times))
     summary.update(_percentiles("prediction", handles.predictor.compute_times))
+    summary.update(_percentiles("prediction_cpu", handles.predictor.cpu_times))
     summary["late_predictions"] = handles.predictor.late_updates
     summary["stopped_by"] = stop.reason or "duration"
     return {"summary": summary, "log": log, "log_path": log_path}

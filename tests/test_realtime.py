@@ -189,6 +189,10 @@ def test_background_pose_source_fits_off_the_step_and_times_out_when_frames_stop
         assert poses.times[0] <= context.get_time()  # on the diagram clock, not ahead
         np.testing.assert_allclose(poses.configurations[0][:2], [1.5, 0.0], atol=0.02)
         assert len(source.compute_times) > 0
+        assert len(source.cpu_times) == len(source.compute_times)
+        # A pass's own CPU time, at most its wall time (the summary reports both).
+        assert all(0.0 <= cpu <= wall + 1e-4
+                   for cpu, wall in zip(source.cpu_times, source.compute_times, strict=True))
         for k in range(16, 30):  # no more frames: stale after the timeout (0.25 s)
             time.sleep(period)
             simulator.AdvanceTo(k * period)
@@ -273,6 +277,8 @@ def test_the_background_predictor_is_not_woken_inside_a_step():
         while len(system.compute_times) == predictions and time.monotonic() < deadline:
             time.sleep(0.005)
         assert len(system.compute_times) == predictions + 1
+        assert len(system.cpu_times) == len(system.compute_times)
+        assert 0.0 < system.cpu_times[-1] <= system.compute_times[-1] + 1e-4
         assert system.GetOutputPort("occupancy").Eval(context).valid
     finally:
         STEP_GATE.next_step_at(float("inf"))

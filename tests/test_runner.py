@@ -208,8 +208,10 @@ def test_loopback_cell_stops_for_the_worker_and_applies_the_computed_override(
     # Once the tracker went silent the PC stopped the robot: delta 0 at the end.
     assert pc["delta_commanded"][-1] == 0.0
     assert irc5["received_override"][-1] == 0.0
-    summary = (tmp_path / "pc" / "summary.json").read_text()
-    assert '"deadline_misses"' in summary and '"compute_p99_us"' in summary
+    summary = json.loads((tmp_path / "pc" / "summary.json").read_text())
+    assert "deadline_misses" in summary and "compute_p99_us" in summary
+    for name in ("fit", "prediction"):  # each pass's work within its wall time
+        assert 0.0 < summary[f"{name}_cpu_p50_us"] <= summary[f"{name}_p50_us"] + 100.0
 
 
 @pytest.mark.slow

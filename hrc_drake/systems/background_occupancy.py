@@ -76,8 +76,11 @@ class BackgroundOccupancyPredictor(LeafSystem):
         self._results = LatestSlot()  # (occupancy, request time)
         self._poll = 0.5 * period  # s between looks for a request outside a runner
         self._closed = threading.Event()
-        #: s per prediction, for the runner's summary (8 bytes a prediction)
+        #: s per prediction, for the runner's summary (8 bytes a prediction): wall time
+        #: (what it adds to the measurement's age) and this thread's CPU time (the work;
+        #: the rest is waiting for the control step, which holds the interpreter)
         self.compute_times = array("d")
+        self.cpu_times = array("d")
         self._poses = self.DeclareAbstractInputPort(
             "measured_configurations", AbstractValue.Make(HumanConfigurations())
         )
@@ -114,9 +117,10 @@ class BackgroundOccupancyPredictor(LeafSystem):
             done = request
             STEP_GATE.wait_idle()
             poses, now = request
-            begin = time.perf_counter()
+            begin, begin_cpu = time.perf_counter(), time.thread_time()
             occupancy = self._predictor.predict(poses, now)  # fail safe: invalid on errors
             self.compute_times.append(time.perf_counter() - begin)
+            self.cpu_times.append(time.thread_time() - begin_cpu)
             self._results.put((occupancy, now))
 
     def _poses_now(self, context) -> HumanConfigurations:

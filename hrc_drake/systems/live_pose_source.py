@@ -263,8 +263,10 @@ class LiveHumanPoseSource(LeafSystem):
             self._anchor = LatestSlot()  # (diagram time, clock()) of the newest update
             self._published = LatestSlot()  # the worker's newest tracks
             self._closed = threading.Event()
-            #: s per worker pass that received frames (poll and fits), for the summary
+            #: s per worker pass that received frames (poll and fits), for the summary:
+            #: wall time and this thread's CPU time
             self.compute_times = array("d")
+            self.cpu_times = array("d")
             self._worker = threading.Thread(target=self._work, name="live_poses", daemon=True)
             self._worker.start()
 
@@ -293,7 +295,7 @@ class LiveHumanPoseSource(LeafSystem):
             if anchor is None:
                 continue  # no update yet: no diagram time to map onto
             STEP_GATE.wait_idle()
-            begin = time.perf_counter()
+            begin, begin_cpu = time.perf_counter(), time.thread_time()
             now = anchor[0] + (self._clock() - anchor[1])
             frames = ()
             try:
@@ -305,6 +307,7 @@ class LiveHumanPoseSource(LeafSystem):
             self._published.put(tracks)
             if frames:
                 self.compute_times.append(time.perf_counter() - begin)
+                self.cpu_times.append(time.thread_time() - begin_cpu)
 
     def step(self, tracks: _Tracks, frames, now: float) -> _Tracks:
         """The tracks after the frames polled at diagram time ``now`` (a new object)."""
