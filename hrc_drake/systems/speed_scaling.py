@@ -60,8 +60,9 @@ class SpeedScaling(LeafSystem):
     the paper's rows when the minimum free distance exceeds
     ``config.hysteresis_threshold``; with plane rows when a motion is certified with every
     clearance raised by that threshold (`MotionCertifier.command`; while delta stays above 0
-    any certified delta is taken: a slow-down, not a stop). ``min_distance`` is the smallest ``max(0, dist -
-    clearance)`` over the whole horizon's polytopes and the cell (m; inf with none);
+    any certified delta is taken: a slow-down, not a stop). ``min_distance`` is the smallest
+    ``max(0, dist - clearance)`` over the whole horizon's polytopes and the cell (m; inf with
+    none);
     ``binding`` is [segment, polytope, slice] of the row that limits delta, -1 where none
     does (the slice is -1 with the paper's rows).
 
