@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 def paper_threshold(scenario) -> float | None:
     """The hysteresis threshold to draw on the minimum distance: the paper's rows release at
-    it; the certified law's hysteresis is a clearance margin on a restart instead (None)."""
+    it; the certified law's hysteresis is a delayed restart certificate instead (None)."""
     safety = scenario.safety
     return safety.hysteresis_threshold if safety.rows == "paper" else None
 

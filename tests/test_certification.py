@@ -370,7 +370,7 @@ def test_no_admissible_human_touches_the_moving_robot(case):
             obstacles = sliced(prediction.predict(poses, predicted))
         ends = ends_at(tau)
         result = certifier.command(now, tau, ends, applied, pending, command, obstacles,
-                                   stopped, 0.15, 2.0 * PERIOD)
+                                   stopped, 0.1, 2.0 * PERIOD)
         if applied > 0.0:
             after = ends_at(tau + applied * PERIOD)
             for robot in (ends, after):
@@ -403,7 +403,7 @@ def follow_updates(case) -> list:
             poses = HumanConfigurations(motion(measured)[None], np.array([measured]))
             obstacles = sliced(prediction.predict(poses, now))
         result = certifier.command(now, tau, ends_at(tau), applied, pending, command,
-                                   obstacles, stopped, 0.15, 2.0 * PERIOD)
+                                   obstacles, stopped, 0.1, 2.0 * PERIOD)
         if certified and result.status.startswith("no certified motion"):
             lost.append((round(now, 3), result.status))
         certified = result.status == "ok"

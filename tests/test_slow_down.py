@@ -66,7 +66,7 @@ def test_the_plan_only_lowers_the_certified_command_and_follows_its_descent(case
                                 span * np.arange(1, count + 1) / count, 0.0)
     planned = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD,
                               slow_down_time=slow_down)
-    args = (0.0, tau, ends, applied, pending, command, obstacles, False, 0.15)
+    args = (0.0, tau, ends, applied, pending, command, obstacles, False, 0.1)
     hard = HARD.command(*args)
     result = planned.command(*args)
     assert 0.0 <= result.delta <= hard.delta  # never above the controller-stop certificate
@@ -94,7 +94,7 @@ def closed_loop(slow_down: float, speed: float = 1.2, steps: int = 1000) -> np.n
         obstacles = SlicedObstacles([(t, [centre + corners * (0.3 + 1.6 * (t - now))])
                                      for t in times])
         result = certifier.command(now, tau, ends_at(tau), applied, line, command,
-                                   obstacles, stopped, 0.15)
+                                   obstacles, stopped, 0.1)
         line, due = [*line[1:], command], line[0]  # the controller reads the oldest
         applied = step_override(applied, due, PERIOD, BRAKING)
         tau += PERIOD * applied

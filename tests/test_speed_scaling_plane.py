@@ -34,25 +34,33 @@ def ahead(distance):
     return Polytope("forearm_right", centre + corners, human=0)
 
 
-def fix(context, polytopes=(), applied=1.0, command=None, slices=6, tau=TAU, valid=True):
-    """Inputs at ``tau`` with the controller at ``applied`` (its delay line full of it)."""
-    layers = tuple(OccupancySlice(0.09 * (k + 1), tuple(polytopes)) for k in range(slices))
+def fix(context, polytopes=(), applied=1.0, command=None, slices=6, tau=TAU, valid=True,
+        approach=None, system=SYSTEM):
+    """Inputs at ``tau`` with the controller at ``applied`` (its delay line full of it).
+    ``approach`` (distance m, speed m/s): instead of ``polytopes``, a box ahead of the tool
+    that comes closer at that speed from slice to slice (a person walking in)."""
+    times = 0.09 * (np.arange(slices) + 1)
+    if approach is None:
+        layers = tuple(OccupancySlice(t, tuple(polytopes)) for t in times)
+    else:
+        distance, speed = approach
+        layers = tuple(OccupancySlice(t, (ahead(distance - speed * t),)) for t in times)
     occupancy = Occupancy(layers[-1].polytopes if layers else (), 0.55, valid, layers)
-    SYSTEM.GetInputPort("occupancy").FixValue(context, occupancy)
-    SYSTEM.GetInputPort("q").FixValue(context, PATH.value(tau).ravel())
-    SYSTEM.GetInputPort("v_nominal").FixValue(context, PATH.derivative().value(tau).ravel())
-    SYSTEM.GetInputPort("tau").FixValue(context, [tau])
-    SYSTEM.GetInputPort("controller_state").FixValue(context, np.full(1 + PENDING, applied))
+    system.GetInputPort("occupancy").FixValue(context, occupancy)
+    system.GetInputPort("q").FixValue(context, PATH.value(tau).ravel())
+    system.GetInputPort("v_nominal").FixValue(context, PATH.derivative().value(tau).ravel())
+    system.GetInputPort("tau").FixValue(context, [tau])
+    system.GetInputPort("controller_state").FixValue(context, np.full(1 + PENDING, applied))
     state = context.get_mutable_discrete_state_vector()
     state.SetAtIndex(0, applied if command is None else command)
     state.SetAtIndex(2, float(applied == 0.0))
 
 
-def step(context):
-    context.SetDiscreteState(SYSTEM.EvalUniquePeriodicDiscreteUpdate(context))
-    return (SYSTEM.GetOutputPort("commanded_override").Eval(context)[0],
-            SYSTEM.GetOutputPort("min_distance").Eval(context)[0],
-            tuple(SYSTEM.GetOutputPort("binding").Eval(context)))
+def step(context, system=SYSTEM):
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    return (system.GetOutputPort("commanded_override").Eval(context)[0],
+            system.GetOutputPort("min_distance").Eval(context)[0],
+            tuple(system.GetOutputPort("binding").Eval(context)))
 
 
 def test_ports_and_initial_state():
@@ -89,34 +97,39 @@ def test_an_obstacle_ahead_stops_the_robot_in_time_and_names_its_slice():
     assert step(context)[0] == pytest.approx(0.5 + 2.0 * PERIOD)
 
 
-def test_at_rest_it_restarts_only_with_room_to_spare():
-    threshold = SafetyConfig().hysteresis_threshold
+def restart(context, approach, applied=0.0, stopped=True, system=SYSTEM):
+    """One step from a stop (command 0) with an approaching box; the command."""
+    fix(context, applied=applied, command=0.0, approach=approach, system=system)
+    context.get_mutable_discrete_state_vector().SetAtIndex(2, float(stopped))
+    return step(context, system)[0]
+
+
+# 0.9 m ahead, coming at 3 m/s: the slice a restart from rest meets (0.1-0.18 s) holds the
+# box 0.36 m ahead, room for a creep; the next slice (0.27 s), 0.09 m, none.
+TOO_SOON = (0.9, 3.0)
+
+
+def test_after_a_stop_it_restarts_only_if_certified_one_slice_later():
     context = SYSTEM.CreateDefaultContext()
-    # Just clear enough to move a little, not with the extra hysteresis clearance.
-    fix(context, [ahead(0.2)], applied=0.0)
-    assert step(context)[0] == 0.0
+    assert restart(context, TOO_SOON, stopped=False) > 0.0  # the motion itself is certified
+    assert restart(context, TOO_SOON) == 0.0  # but not had it begun restart_delay later
     assert context.get_discrete_state_vector().GetAtIndex(2) == 1.0
-    fix(context, [ahead(0.2 + threshold + 0.3)], applied=0.0)
-    assert step(context)[0] > 0.0
+    assert restart(context, (TOO_SOON[0] + 0.5, TOO_SOON[1])) > 0.0  # room: released
 
 
-def test_after_a_stop_it_waits_for_room_to_spare_while_the_delay_line_still_moves_it():
-    """A creep's own overrides still in the delay line do not release the hysteresis: without
-    the margin the robot restarted and stopped again every 0.1 s beside a worker."""
+def test_the_restart_delay_zero_turns_the_hysteresis_off():
+    system = SpeedScaling(KINEMATICS, SafetyConfig(solver="closed_form", restart_delay=0.0),
+                          PERIOD, (), PATH, BRAKING)
+    assert restart(system.CreateDefaultContext(), TOO_SOON, system=system) > 0.0
+
+
+def test_after_a_stop_it_waits_while_the_delay_line_still_moves_it():
+    """A creep's own overrides still in the delay line do not release the hysteresis:
+    released there, the robot restarted and stopped again every 0.1 s beside a worker."""
+    context = SYSTEM.CreateDefaultContext()
     creep = 0.03
-    context = SYSTEM.CreateDefaultContext()
-    fix(context, [ahead(0.2)], applied=creep, command=0.0)
-    state = context.get_mutable_discrete_state_vector()
-    state.SetAtIndex(2, 0.0)  # not stopped: the same inputs certify a motion
-    assert step(context)[0] > 0.0
-    fix(context, [ahead(0.2)], applied=creep, command=0.0)
-    context.get_mutable_discrete_state_vector().SetAtIndex(2, 1.0)  # stopped
-    assert step(context)[0] == 0.0
-    assert context.get_discrete_state_vector().GetAtIndex(2) == 1.0
-    fix(context, [ahead(0.2 + SafetyConfig().hysteresis_threshold + 0.3)], applied=creep,
-        command=0.0)
-    context.get_mutable_discrete_state_vector().SetAtIndex(2, 1.0)
-    assert step(context)[0] > 0.0  # room to spare: released
+    assert restart(context, TOO_SOON, applied=creep, stopped=False) > 0.0
+    assert restart(context, TOO_SOON, applied=creep) == 0.0
 
 
 @pytest.mark.parametrize("case", ["no controller state", "nan tau", "invalid occupancy",

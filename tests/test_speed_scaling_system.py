@@ -214,6 +214,8 @@ def test_with_the_irb140_segments():
 
 @pytest.mark.parametrize("field, value", [("stopping_time", 0.0), ("margin", -0.1),
                                           ("hysteresis_threshold", np.nan),
+                                          ("restart_delay", -0.1), ("restart_delay", np.inf),
+                                          ("restart_delay", 0.5),  # = stopping_time
                                           ("max_rise_rate", -1.0), ("solver", "osqp")])
 def test_config_validation_names_the_field(field, value):
     config = SafetyConfig(**{field: value})

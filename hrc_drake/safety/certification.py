@@ -156,25 +156,27 @@ class MotionCertifier:
 
     def command(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
                 command: float, obstacles: SlicedObstacles, stopped: bool,
-                hysteresis: float, rise: float = np.inf) -> ScalingResult:
+                restart_delay: float, rise: float = np.inf) -> ScalingResult:
         """This step's command, with the hysteresis (paper Sec. V) after a stop.
 
         While the robot runs, any certified delta is taken (a slow-down, not a stop). Once
-        the command has been 0 (``stopped``), it rises again only when a motion is
-        certified with every clearance raised by ``hysteresis`` (m): room to spare, so it
-        does not restart and stop again at the sensor rate. That holds while the stop's
-        overrides are still in the controller's delay line too: released there without the
-        margin, each creep's own overrides kept the next creep from waiting for it (the
-        suite's `beside_cell_arms` restarted 121 times in 30 s, each creep under 0.06 and
-        stopped again 20-30 ms later; 5 with the margin). Arguments as `certify`.
+        the command has been 0 (``stopped``), it rises again only when the restart is also
+        certified had it begun ``restart_delay`` (s) later: the same motion after that many
+        more zero commands in the controller's delay line. The restart's first moments then
+        meet no slice that was not checked before it began, whatever the phase of the slice
+        grid (the next slice reaches further by a whole spacing), so it does not restart
+        and stop again at the sensor rate. Arguments as `certify`.
         """
         pairs = self.new_pairs(obstacles) if isinstance(obstacles, SlicedObstacles) else None
-        if stopped and command <= 0.0 and hysteresis > 0.0:
-            margin = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
-                                  hysteresis, pairs=pairs)
-            if not margin.delta > 0.0:
-                return ScalingResult(0.0, margin.min_distance, margin.binding,
-                                     "held by the hysteresis", margin.binding_slice)
+        if stopped and command <= 0.0 and restart_delay > 0.0:
+            waits = np.zeros(max(1, math.ceil(restart_delay / self.period - 1e-9)))
+            later = self.certify(now, tau, ends, applied,
+                                 np.concatenate((np.asarray(pending, dtype=float).reshape(-1),
+                                                 waits)),
+                                 command, obstacles, rise, pairs=pairs)
+            if not later.delta > 0.0:
+                return ScalingResult(0.0, later.min_distance, later.binding,
+                                     "held by the hysteresis", later.binding_slice)
         result = self.certify(now, tau, ends, applied, pending, command, obstacles, rise,
                               pairs=pairs)
         if self.plan is None or not result.delta > 0.0:

@@ -25,8 +25,17 @@ class SafetyConfig:
     controller (latency 0.1 s + ramp 0.3 s, `BrakingConfig.check_within`). The
     human prediction horizon must cover it too.
     ``margin`` (m): added to each segment's radius to give its clearance Delta.
-    ``hysteresis_threshold`` (m): after a stop (delta = 0) the robot may resume only
-    when the minimum free distance exceeds this (paper Sec. V).
+    ``hysteresis_threshold`` (m, the paper's rows): after a stop (delta = 0) the robot may
+    resume only when the minimum free distance exceeds this (paper Sec. V).
+    ``restart_delay`` (s, plane rows): after a stop the robot may resume only when the
+    restart is also certified had it begun this much later (`MotionCertifier.command`).
+    0.1 s is one slice spacing with the defaults ((Ts + period) / K = 0.084 s at 250 Hz,
+    rounded up), so the restart's first moments meet no slice it was not checked against.
+    Measured on the suite's ``beside_cell_arms`` (a worker's arms within reach of the
+    resting robot): 209 restarts in 30 s without a hysteresis, 165 with a 0.05 m clearance
+    margin, 5 with 0.15 m, 2 with this delay; the delay kept 0.5 % more of the suite's cycle
+    than the 0.15 m margin. A delay that leaves a restart no room before the horizon's end
+    holds the robot at rest.
     ``solver``: "clp" (LP in MathematicalProgram with ClpSolver) or "closed_form".
     ``max_rise_rate`` (1/s): delta may rise at most this much per second (smooth
     resumption); drops are immediate. 0 turns the limit off.
@@ -58,6 +67,7 @@ class SafetyConfig:
     stopping_time: float = 0.5
     margin: float = 0.05
     hysteresis_threshold: float = 0.15
+    restart_delay: float = 0.1
     solver: str = "clp"
     max_rise_rate: float = 2.0
     rows: str = "plane"
@@ -76,6 +86,10 @@ class SafetyConfig:
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0.0:
                 raise ValueError(f"{prefix}.{name} must be a finite number >= 0, got {value!r}")
+        if not (np.isfinite(self.restart_delay) and 0.0 <= self.restart_delay
+                < self.stopping_time):
+            raise ValueError(f"{prefix}.restart_delay must be in [0, stopping_time "
+                             f"{self.stopping_time!r}) s, got {self.restart_delay!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"{prefix}.solver must be one of {SOLVERS}, got {self.solver!r}")
         if self.rows not in ROWS:

@@ -58,9 +58,9 @@ class SpeedScaling(LeafSystem):
     binding slice]``, updated every ``period`` from t = 0; outputs are read from it. It
     starts stopped (delta 0). Hysteresis: once delta is 0 it stays 0 until released; with
     the paper's rows when the minimum free distance exceeds
-    ``config.hysteresis_threshold``; with plane rows when a motion is certified with every
-    clearance raised by that threshold (`MotionCertifier.command`; while delta stays above 0
-    any certified delta is taken: a slow-down, not a stop). ``min_distance`` is the smallest
+    ``config.hysteresis_threshold``; with plane rows when the restart is also certified had
+    it begun ``config.restart_delay`` later (`MotionCertifier.command`; while delta stays
+    above 0 any certified delta is taken: a slow-down, not a stop). ``min_distance`` is the smallest
     ``max(0, dist - clearance)`` over the whole horizon's polytopes and the cell (m; inf with
     none);
     ``binding`` is [segment, polytope, slice] of the row that limits delta, -1 where none
@@ -196,7 +196,7 @@ class SpeedScaling(LeafSystem):
         rate = self._config.max_rise_rate
         return self._certifier.command(
             context.get_time(), tau, np.concatenate((r_a, r_b)), controller[0], controller[1:],
-            previous_delta, obstacles, stopped, self._config.hysteresis_threshold,
+            previous_delta, obstacles, stopped, self._config.restart_delay,
             rate * self._period if rate > 0.0 else np.inf)
 
     def _update(self, context, discrete_state):
