@@ -13,13 +13,14 @@ from hypothesis import strategies as st
 
 from hrc_drake.human import HumanModel
 from hrc_drake.human.motion import MotionSegment, admissible_motion
+from hrc_drake.human.polytope import Polytope
 from hrc_drake.human.poses import HumanConfigurations
 from hrc_drake.robot.braking import BrakingConfig, StopProfile, committed_overrides, step_override
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
 from hrc_drake.robot.path_sweep import PathSweepTable
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
-from hrc_drake.safety.certification import MotionCertifier, SlicedObstacles
+from hrc_drake.safety.certification import STATIC, MotionCertifier, SlicedObstacles
 from hrc_drake.safety.gjk import segment_hull_distance
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 
@@ -229,6 +230,41 @@ def test_nothing_certified_gives_zero_with_a_reason():
     at_rest = certifier.certify(0.0, tau, ends, 0.0, [0.0] * PENDING, 0.0,
                                 SlicedObstacles([(0.5, [touching])]))
     assert at_rest.delta == 0.0
+
+
+def test_sliced_obstacles_stack_each_slice_then_the_cell():
+    rng = np.random.default_rng(5)
+    layers = [(0.1 * (k + 1), [Polytope(f"limb{j}", rng.normal(size=(4 + j, 3)))
+                               for j in range(3)]) for k in range(4)]
+    fence = [np.zeros((8, 3)), [1.0, 2.0, 3.0]]  # an array and a point given as a list
+    stacked = SlicedObstacles(layers, fence, whole=2)
+    assert stacked.count == 4 * 3 + 2 and stacked.per_slice == 3 and stacked.whole == 2
+    np.testing.assert_array_equal(stacked.group, [0] * 3 + [1] * 3 + [2] * 3 + [3] * 3
+                                  + [STATIC] * 2)
+    np.testing.assert_array_equal(stacked.index, [0, 1, 2] * 4 + [3, 4])
+    assert stacked.ranges[1] == (3, 6) and stacked.ranges[STATIC] == (12, 14)
+    np.testing.assert_array_equal(stacked.slice_ranges[0], [0, 3, 6, 9])
+    for i, vertices in enumerate([p.vertices for _, layer in layers for p in layer]
+                                 + [fence[0], np.array([fence[1]])]):
+        begin = stacked.starts[i]
+        np.testing.assert_array_equal(stacked.vertices[begin:begin + stacked.sizes[i]],
+                                      vertices)
+        np.testing.assert_array_equal(stacked.low[i], vertices.min(axis=0))
+        np.testing.assert_array_equal(stacked.high[i], vertices.max(axis=0))
+    empty = SlicedObstacles([(0.1, []), (0.2, [])])
+    assert empty.count == 0 and empty.times.size == 0 and empty.ranges[STATIC] == (0, 0)
+
+
+def test_sliced_obstacles_name_a_bad_polytope():
+    good = np.zeros((4, 3))
+    with pytest.raises(ValueError, match=r"slice 1\[0\]"):
+        SlicedObstacles([(0.1, [good]), (0.2, [np.zeros((4, 2))])])
+    with pytest.raises(ValueError, match=r"slice -1\[1\]"):
+        SlicedObstacles([(0.1, [good])], [good, np.zeros((0, 3))])
+    with pytest.raises(ValueError, match="same polytopes"):
+        SlicedObstacles([(0.1, [good]), (0.2, [good, good])])
+    with pytest.raises(ValueError, match="must increase"):
+        SlicedObstacles([(0.2, [good]), (0.1, [good])])
 
 
 def test_non_finite_input_fails_safe():

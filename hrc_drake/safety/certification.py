@@ -70,22 +70,26 @@ class SlicedObstacles:
         self.times = np.array([float(time) for time, _ in slices])
         if self.times.size and not np.all(np.diff(self.times) > 0.0):
             raise ValueError(f"slice times must increase, got {self.times.tolist()}")
-        groups = [(k, tuple(polytopes)) for k, (_, polytopes) in enumerate(slices)]
-        sizes = {len(polytopes) for _, polytopes in groups}
+        layers = [tuple(polytopes) for _, polytopes in slices]
+        sizes = {len(polytopes) for polytopes in layers}
         if len(sizes) > 1:
             raise ValueError(f"every slice must hold the same polytopes, got sizes {sizes}")
-        self.per_slice = sizes.pop() if sizes else 0
-        groups.append((STATIC, tuple(static)))
-        arrays, group, index = [], [], []
-        for k, polytopes in groups:
-            for j, polytope in enumerate(polytopes):
-                arrays.append(np.ascontiguousarray(as_vertices(polytope, f"slice {k}[{j}]")))
-                group.append(k)
-                index.append(j if k != STATIC else self.per_slice + j)
+        per_slice = self.per_slice = sizes.pop() if sizes else 0
+        static = tuple(static)
+        polytopes = [polytope for layer in layers for polytope in layer] + list(static)
+        moving = len(layers) * per_slice  # the slices' polytopes come first, then the cell's
+        arrays = [getattr(polytope, "vertices", polytope) for polytope in polytopes]
+        if not all(type(a) is np.ndarray and a.dtype == np.float64 and a.ndim == 2
+                   and a.shape[1] == 3 and a.shape[0] >= 1 for a in arrays):
+            arrays = [as_vertices(polytope, f"slice {i // per_slice}[{i % per_slice}]"
+                                  if i < moving else f"slice {STATIC}[{i - moving}]")
+                      for i, polytope in enumerate(polytopes)]
         self.count = len(arrays)
-        self.group = np.array(group, dtype=np.int64)
-        self.index = np.array(index, dtype=np.int64)
-        sizes = np.array([len(a) for a in arrays], dtype=np.int64)
+        self.group = np.concatenate([np.repeat(np.arange(len(layers)), per_slice),
+                                     np.full(len(static), STATIC)]).astype(np.int64)
+        self.index = np.concatenate([np.tile(np.arange(per_slice), len(layers)),
+                                     per_slice + np.arange(len(static))]).astype(np.int64)
+        sizes = np.fromiter((a.shape[0] for a in arrays), dtype=np.int64, count=self.count)
         self.sizes = sizes
         self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         self.vertices = np.concatenate(arrays) if arrays else np.zeros((0, 3))
@@ -95,11 +99,11 @@ class SlicedObstacles:
             self.high = np.maximum.reduceat(self.vertices, self.starts, axis=0)
         else:
             self.low = self.high = np.zeros((self.count, 3))
-        #: [begin, end) of each slice's polytopes and of the static ones (``STATIC``).
-        self.ranges = {}
-        for k in (*range(len(slices)), STATIC):
-            where = np.flatnonzero(self.group == k)
-            self.ranges[k] = (int(where[0]), int(where[-1]) + 1) if where.size else (0, 0)
+        #: [begin, end) of each slice's polytopes and of the static ones (``STATIC``): the
+        #: stacking keeps each group together.
+        self.ranges = {k: ((k * per_slice, (k + 1) * per_slice) if per_slice else (0, 0))
+                       for k in range(len(layers))}
+        self.ranges[STATIC] = (moving, self.count) if static else (0, 0)
         if not self.per_slice:  # nobody in the cell: no slice constrains the motion
             self.times = np.zeros(0)
         if not -len(slices) <= whole < max(len(slices), 1):
