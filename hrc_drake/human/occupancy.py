@@ -179,7 +179,7 @@ def _check_horizons(horizons, rows: int) -> np.ndarray:
     if values.ndim != 2 or values.shape[0] != rows or values.shape[1] == 0:
         raise ValueError(f"horizons must have shape ({rows}, K) with K >= 1, "
                          f"got {values.shape}")
-    if not (np.isfinite(values).all() and (values >= 0.0).all()):
+    if values.size and not (values.min() >= 0.0 and values.max() < np.inf):  # NaN fails
         raise ValueError(f"every horizon must be a finite number >= 0, got {values.tolist()}")
     if not (values[:, 1:] > values[:, :-1]).all():
         raise ValueError(f"horizons must increase, got {values.tolist()}")
@@ -312,13 +312,16 @@ def _predict_body(model, p, horizons, base_model, human, settings,
             kernel.edges, settings.fit_above, motion, vertices, faces, vertex_counts,
             face_counts)
         names, mesh_faces = kernel.names, kernel.mesh_faces
-        for row, k in enumerate(np.flatnonzero(moving)):
-            counts, drawn = vertex_counts[row].tolist(), face_counts[row].tolist()
+        # Positional arguments and views by iteration: this runs for every limb of every
+        # slice at each update (keywords and fancy indexing cost twice as much).
+        for k, slice_vertices, slice_faces, counts, drawn in zip(
+                np.flatnonzero(moving).tolist(), vertices, faces, vertex_counts.tolist(),
+                face_counts.tolist(), strict=True):
             result[k] = [
-                Polytope(limb=name, vertices=vertices[row, limb, : counts[limb]],
-                         faces=mesh_faces if drawn[limb] < 0 else faces[row, limb, : drawn[limb]],
-                         human=human)
-                for limb, name in enumerate(names)
+                Polytope(name, limb_vertices[:count],
+                         mesh_faces if drawn_count < 0 else limb_faces[:drawn_count], human)
+                for name, limb_vertices, limb_faces, count, drawn_count in zip(
+                    names, slice_vertices, slice_faces, counts, drawn, strict=True)
             ]
     return result
 

@@ -22,8 +22,13 @@ from hrc_drake.human.limits import rotation_bounds
 #: solve's rounding must never cut the set).
 SUPPORT_ROUNDING = 1e-11
 
+#: The kernels' decorator. numpy's error model: no zero check (and raise) on every division
+#: and modulo, 10 % of an update, measured. Every division here has a guarded divisor; a
+#: non-finite vertex would anyway fail safe (the certification refuses such polytopes).
+compiled = njit(cache=True, error_model="numpy")
 
-@njit(cache=True)
+
+@compiled
 def _rounding(support: np.ndarray) -> float:
     largest = 0.0
     for value in support:
@@ -31,7 +36,7 @@ def _rounding(support: np.ndarray) -> float:
     return SUPPORT_ROUNDING * (largest + 1.0)
 
 
-@njit(cache=True)
+@compiled
 def enclosing_vertex_set(support, triangles, inverses, out) -> None:
     """The meeting point of each triangle's three planes ``n . x = h(n)`` into ``out`` (t, 3).
 
@@ -52,7 +57,7 @@ def enclosing_vertex_set(support, triangles, inverses, out) -> None:
             out[t, c] = inverses[t, c, 0] * h0 + inverses[t, c, 1] * h1 + inverses[t, c, 2] * h2
 
 
-@njit(cache=True)
+@compiled
 def axis_columns(directions, axis):
     """Per direction (4, k): its component along ``axis``, its two across it, and their length."""
     i, j = (axis + 1) % 3, (axis + 2) % 3
@@ -65,7 +70,7 @@ def axis_columns(directions, axis):
     return columns
 
 
-@njit(cache=True)
+@compiled
 def exact_swept_support(points, count, axis, lower, upper, columns, out) -> None:
     """Exact supports ``out`` (k,) of ``points[:count]`` rotated about ``axis`` over [lower, upper].
 
@@ -97,7 +102,7 @@ def exact_swept_support(points, count, axis, lower, upper, columns, out) -> None
             out[k] = max(out[k], along * along_d[k] + arc)
 
 
-@njit(cache=True)
+@compiled
 def _sampled_sweep(points, count, axis, lower, width, sub_arcs, out) -> int:
     """Arc samples: each point at the two ends and the ``sub_arcs`` tangent intersections.
 
@@ -125,7 +130,7 @@ def _sampled_sweep(points, count, axis, lower, width, sub_arcs, out) -> int:
     return written
 
 
-@njit(cache=True)
+@compiled
 def sub_arc_count(width, radius, max_arc, arc_tolerance) -> int:
     """Sub-arcs for a sweep of ``width`` (rad) at ``radius`` from the axis: each at most
     ``max_arc``, and short enough that its polygon overshoots the arc by at most
@@ -136,7 +141,7 @@ def sub_arc_count(width, radius, max_arc, arc_tolerance) -> int:
     return max(1, int(np.ceil(width / widest - 1e-12)))
 
 
-@njit(cache=True)
+@compiled
 def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offsets, intervals,
                 levels, max_arc, arc_tolerance, sample_up_to, directions, triangles, inverses,
                 across, edges, fit, warm, tris, adj, edg, alive, centres, reaches) -> None:
@@ -234,7 +239,7 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
                 centres[limb, c] += offsets[v, limb, c]
 
 
-@njit(cache=True)
+@compiled
 def _prism(points, count, axis, out) -> bool:
     """A set at two heights along ``axis`` turned by any angle: the octagonal prism round it.
 
@@ -269,7 +274,7 @@ def _prism(points, count, axis, out) -> bool:
     return True
 
 
-@njit(cache=True)
+@compiled
 def _farthest(points, count) -> float:
     """The largest distance of ``points[:count]`` from the origin."""
     largest = 0.0
@@ -278,7 +283,7 @@ def _farthest(points, count) -> float:
     return np.sqrt(largest)
 
 
-@njit(cache=True)
+@compiled
 def enclosing_excess(vertices, support, directions, neighbours, out) -> None:
     """How far ``out`` (L,) the enclosing vertices (L, t, 3) lie outside their neighbours' planes.
 
@@ -301,7 +306,7 @@ def enclosing_excess(vertices, support, directions, neighbours, out) -> None:
         out[limb] = worst
 
 
-@njit(cache=True)
+@compiled
 def _sector_support(azimuth, radius, sector) -> float:
     """Support of the sector {r u(phi): r <= radius, |phi| <= sector} along u(azimuth)."""
     if sector >= np.pi:
@@ -312,13 +317,13 @@ def _sector_support(azimuth, radius, sector) -> float:
     return radius * max(np.cos(min(off, np.pi)), 0.0)
 
 
-@njit(cache=True)
+@compiled
 def _wrapped_distance(angle) -> float:
     """|angle| folded into [0, pi] (the angle between two bearings)."""
     return abs(np.mod(angle + np.pi, 2.0 * np.pi) - np.pi)
 
 
-@njit(cache=True)
+@compiled
 def _clipped_cosine_integral(x) -> float:
     """Antiderivative of ``max(0, cos(max(x, 0)))`` (1 for x <= 0, 0 past pi / 2)."""
     if x <= 0.0:
@@ -328,7 +333,7 @@ def _clipped_cosine_integral(x) -> float:
     return np.sin(x)
 
 
-@njit(cache=True)
+@compiled
 def _distance_integral(c1, c2, half) -> float:
     """Integral over c from c1 to c2 of ``max(0, cos(max(|wrap(c)| - half, 0)))`` (c1 <= c2).
 
@@ -350,7 +355,7 @@ def _distance_integral(c1, c2, half) -> float:
     return total
 
 
-@njit(cache=True)
+@compiled
 def walk_support(psi_low, psi_high, azimuth, turn, radius) -> float:
     """Largest walk along ``u(azimuth)`` of a unicycle ending at a heading in [psi_low, psi_high].
 
@@ -396,7 +401,7 @@ def walk_support(psi_low, psi_high, azimuth, turn, radius) -> float:
     return radius / turn * total * (1.0 + 1e-12)
 
 
-@njit(cache=True)
+@compiled
 def _turn_windows(azimuths, turn):
     """Per azimuth, the grid indices (into the grid three times round) spanning +/- ``turn``."""
     size = azimuths.shape[0]
@@ -408,7 +413,7 @@ def _turn_windows(azimuths, turn):
     return first, last
 
 
-@njit(cache=True)
+@compiled
 def own_supports(points, counts, radii, directions, swept, axis, lower, upper, offsets, balls,
                  reaches, own, centres, verticals) -> None:
     """Supports ``own`` (L, k) of each set about its middle height, after its last body joint.
@@ -460,7 +465,7 @@ def own_supports(points, counts, radii, directions, swept, axis, lower, upper, o
         verticals[limb] = max(row[0], row[1])
 
 
-@njit(cache=True)
+@compiled
 def turn_and_walk(own, centres, verticals, azimuths, elevations, turn, walk_radius, sector,
                   coupled, turn_cell, walk_caps, support) -> None:
     """Supports (L, k) of the sets ``own`` describes, turned about z and walked.
@@ -543,7 +548,7 @@ def turn_and_walk(own, centres, verticals, azimuths, elevations, turn, walk_radi
                                            + centres[limb] * np.sin(elevations[r]))
 
 
-@njit(cache=True)
+@compiled
 def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_radius,
                    turn_cell, walk_caps, support) -> None:
     """:func:`turn_and_walk` for the unicycle: each part of the turn with the walk it allows.
@@ -563,12 +568,23 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
     width = 2.0 * turn / parts
     cosines = np.cos(elevations)
     sines = np.sin(elevations)
+    step = two_pi / size
+    uniform = True
+    for q in range(size):
+        uniform = uniform and abs(azimuths[q] - q * step) <= 1e-12
     walks = np.empty((size, parts))
     for q in range(size):
+        mirror = (size - q) % size  # on a uniform grid: azimuth -phi
         for i in range(parts):
+            if uniform and (mirror < q or (mirror == q and parts - 1 - i < i)):
+                # The walk is symmetric: part i at phi is part (parts - 1 - i) at -phi.
+                walks[q, i] = walks[mirror, parts - 1 - i]
+                continue
             low = -turn + i * width
-            walks[q, i] = min(walk_support(low, low + width, azimuths[q], turn, walk_radius),
-                              walk_caps[q])
+            walks[q, i] = walk_support(low, low + width, azimuths[q], turn, walk_radius)
+    for q in range(size):
+        for i in range(parts):
+            walks[q, i] = min(walks[q, i], walk_caps[q])
     best = np.full((limbs, rings, size), -np.inf)
     if width >= two_pi:  # every part covers the whole ring
         for limb in range(limbs):
@@ -580,10 +596,6 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
                                                whole + cosines[r] * walks[q, i])
     else:
         copies = 5
-        uniform = True
-        step = two_pi / size
-        for q in range(size):
-            uniform = uniform and abs(azimuths[q] - q * step) <= 1e-12
         extended = np.empty(copies * size + 1)
         for j in range(copies * size):
             extended[j] = azimuths[j % size] + two_pi * (j // size)
@@ -591,6 +603,13 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
         first = np.empty(size, dtype=np.int64)
         last = np.empty(size, dtype=np.int64)
         queue = np.empty(copies * size, dtype=np.int64)
+        # The bounds round the grid once more than the windows reach (below 5 turns): the
+        # windows index them without a division.
+        tiled = np.empty((limbs, rings, (copies + 1) * size))
+        for limb in range(limbs):
+            for r in range(rings):
+                for copy in range(copies + 1):
+                    tiled[limb, r, copy * size : (copy + 1) * size] = bound[limb, r]
         for i in range(parts):
             psi_low = -turn + i * width
             shift = two_pi * (2.0 - np.floor((azimuths[0] - psi_low - width) / two_pi))
@@ -607,19 +626,19 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
                     last[q] = first[q]
             for limb in range(limbs):
                 for r in range(rings):
-                    values = bound[limb, r]
+                    values = tiled[limb, r]
                     head, tail, cursor = 0, 0, first[0]
                     for q in range(size):
                         while cursor <= last[q]:
-                            value = values[cursor % size]
-                            while tail > head and values[queue[tail - 1] % size] <= value:
+                            value = values[cursor]
+                            while tail > head and values[queue[tail - 1]] <= value:
                                 tail -= 1
                             queue[tail] = cursor
                             tail += 1
                             cursor += 1
                         while queue[head] < first[q]:
                             head += 1
-                        best[limb, r, q] = max(best[limb, r, q], values[queue[head] % size]
+                        best[limb, r, q] = max(best[limb, r, q], values[queue[head]]
                                                + cosines[r] * walks[q, i])
     for limb in range(limbs):
         for r in range(rings):
@@ -627,7 +646,7 @@ def _coupled_rings(own, centres, azimuths, elevations, gaps, bound, turn, walk_r
                 support[limb, 2 + r * size + q] = best[limb, r, q] + centres[limb] * sines[r]
 
 
-@njit(cache=True)
+@compiled
 def displacement_bound(initial, acceleration, speed, horizon) -> float:
     """``integral over [0, horizon] of min(initial + acceleration s, speed) ds`` (m).
 
@@ -644,7 +663,7 @@ def displacement_bound(initial, acceleration, speed, horizon) -> float:
         horizon - reach_time)
 
 
-@njit(cache=True)
+@compiled
 def motion_walk_caps(azimuths, heading, motion, horizon, out) -> None:
     """Per grid azimuth (heading frame), the motion-aware bound on the walk over [0, horizon].
 
@@ -672,7 +691,7 @@ def motion_walk_caps(azimuths, heading, motion, horizon, out) -> None:
 SMALLEST_DETERMINANT = 1e-3
 
 
-@njit(cache=True)
+@compiled
 def _solve_vertex(directions, support, pad, a, b, c, out) -> None:
     """The point where the planes ``n . x = h(n) + pad`` of normals a, b, c meet (Cramer)."""
     ax, ay, az = directions[a, 0], directions[a, 1], directions[a, 2]
@@ -688,7 +707,7 @@ def _solve_vertex(directions, support, pad, a, b, c, out) -> None:
     out[2] = (ha * bc2 + hb * ca2 + hc * ab2) / determinant
 
 
-@njit(cache=True)
+@compiled
 def _triple(directions, a, b, c) -> float:
     return (directions[a, 0] * (directions[b, 1] * directions[c, 2]
                                 - directions[b, 2] * directions[c, 1])
@@ -698,13 +717,13 @@ def _triple(directions, a, b, c) -> float:
                                   - directions[b, 1] * directions[c, 0]))
 
 
-@njit(cache=True)
+@compiled
 def _link(adjacency, edges, t, k, nt, nk) -> None:
     adjacency[t, k], edges[t, k] = nt, nk
     adjacency[nt, nk], edges[nt, nk] = t, k
 
 
-@njit(cache=True)
+@compiled
 def _push(stack, queued, size, t, k) -> int:
     if not queued[t, k]:
         queued[t, k] = True
@@ -713,7 +732,7 @@ def _push(stack, queued, size, t, k) -> int:
     return size
 
 
-@njit(cache=True)
+@compiled
 def fitted_vertices(directions, support, tris, adj, edg, alive, vertices, tolerance=1e-9,
                     max_steps=4096) -> int:
     """Vertices of a polytope that contains every set with supports ``support``, fitted by flips.
@@ -862,7 +881,7 @@ def fitted_vertices(directions, support, tris, adj, edg, alive, vertices, tolera
     return live
 
 
-@njit(cache=True)
+@compiled
 def fitted_faces(tris, adj, alive, index, normals):
     """Outward triangles (f, 3) over the vertices of :func:`fitted_vertices`, for drawing.
 
@@ -909,7 +928,7 @@ def fitted_faces(tris, adj, alive, index, normals):
     return faces[:written]
 
 
-@njit(cache=True)
+@compiled
 def ring_output(points, counts, radii, swept, axis, lower, upper, offsets, balls, reaches,
                 azimuths, elevations, directions, turn, walk_radius, sector, coupled, turn_cell,
                 walk_caps, triangles, inverses, mesh_faces, neighbours, across, edges, fit_above,
@@ -966,7 +985,7 @@ def ring_output(points, counts, radii, swept, axis, lower, upper, offsets, balls
         faces[limb, : drawn.shape[0]] = drawn
 
 
-@njit(cache=True)
+@compiled
 def distinct_vertices(tris, adj, alive, vertices, out, index) -> int:
     """The live triangles' vertices without repeats, into ``out``; returns their number.
 
@@ -1017,12 +1036,12 @@ def distinct_vertices(tris, adj, alive, vertices, out, index) -> int:
     return written
 
 
-@njit(cache=True)
+@compiled
 def _bounded(value, reach, lower, upper):
     return min(max(value - reach, lower), value), max(min(value + reach, upper), value)
 
 
-@njit(cache=True)
+@compiled
 def reachable_intervals_batch(p, horizons, rates, arm, out) -> None:
     """:func:`limits.reachable_intervals` at every horizon (K,) at once, into ``out`` (K, 12, 2).
 
@@ -1056,7 +1075,7 @@ def reachable_intervals_batch(p, horizons, rates, arm, out) -> None:
                 out[k, offset + j, 0], out[k, offset + j, 1] = pair
 
 
-@njit(cache=True)
+@compiled
 def predict_slices(p, horizons, rates, arm, boxes, cores, core_radii, has_core, active, axes,
                    dofs, signs, angle_offsets, offsets, max_arc, arc_tolerance, sample_up_to,
                    capacity, mesh_directions, mesh_triangles, mesh_inverses, mesh_across,
