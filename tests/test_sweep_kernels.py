@@ -31,6 +31,7 @@ from hrc_drake.human.sweep import (
     reachable_intervals_batch,
     ring_output,
     sweep_chain,
+    swept_distance,
     walk_support,
 )
 
@@ -71,6 +72,24 @@ def test_exact_swept_support_is_exact(seed, axis, width):
     dense = supports(densely_rotated(points, axis, lower, lower + width), directions)
     assert np.all(support >= dense - TOLERANCE)  # never below the swept set
     assert np.all(support <= dense + 1e-5)  # and no looser than the dense samples' gaps
+
+
+@settings(deadline=None, max_examples=60)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    axis=st.sampled_from([0, 1, 2]),
+    width=st.sampled_from([0.0, 0.2, 1.0, 2.5, 3.2, 2 * np.pi, 9.0]),
+    moved=st.booleans(),
+)
+def test_swept_distance_is_the_farthest_turned_and_moved_point(seed, axis, width, moved):
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(int(rng.integers(1, 12)), 3))
+    offset = rng.normal(size=3) if moved else np.zeros(3)
+    lower = rng.uniform(-4, 4)
+    distance = swept_distance(points, len(points), axis, lower, lower + width, offset)
+    dense = np.linalg.norm(densely_rotated(points, axis, lower, lower + width) + offset,
+                           axis=1).max()
+    assert dense - TOLERANCE <= distance <= dense + 1e-5  # never short, and exact
 
 
 @pytest.mark.parametrize("width", [0.0, 1e-15, 0.3, 1.0, 2.0, 3.5, 2 * np.pi, 9.0])

@@ -166,7 +166,10 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
     ball whose centre lies on their axis, so a ball about the joint centre (the
     shoulder's three joints share theirs) bounds how far the limb reaches however
     much the pruning loosened the points. Before a joint whose axis misses the
-    centre, the ball is taken afresh about the joint, through the farthest point.
+    centre, the ball is taken afresh about the joint, through the farthest point,
+    or, if smaller, through the bound each joint leaves on the limb's distance from
+    the next joint (:func:`swept_distance`: for the forearm, exact over the elbow's
+    range, where the pruned points reach 1-3 cm farther).
     """
     limbs = points.shape[0]
     capacity = points.shape[1]
@@ -175,9 +178,11 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
     count_t = triangles.shape[0]
     fitted = np.empty((count_t, 3))
     rows = np.empty(count_t, dtype=np.int64)
+    distances = np.empty(limbs)  # how far each set reaches from its frame's origin, at most
     for limb in range(limbs):
         centres[limb, :] = 0.0
         reaches[limb] = _farthest(points[limb], counts[limb])
+        distances[limb] = reaches[limb]
     for v in range(levels):
         axis = axes[v]
         i, j = (axis + 1) % 3, (axis + 2) % 3
@@ -187,12 +192,22 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
                 continue
             if abs(centres[limb, i]) + abs(centres[limb, j]) > 0.0:
                 centres[limb, :] = 0.0
-                reaches[limb] = _farthest(points[limb], counts[limb])
+                reaches[limb] = min(_farthest(points[limb], counts[limb]), distances[limb])
             a = signs[v, limb] * intervals[dofs[v, limb], 0] + angle_offsets[v, limb]
             b = signs[v, limb] * intervals[dofs[v, limb], 1] + angle_offsets[v, limb]
             lower, upper = min(a, b), max(a, b)
             width = min(upper - lower, 2.0 * np.pi)
             count = counts[limb]
+            # This joint turns about the frame's origin (distances kept), then moves it by
+            # the offset: the triangle inequality, or, where a joint follows that may take
+            # its ball from here, the turns of these points exactly.
+            offset = offsets[v, limb]
+            shift = np.sqrt(offset[0] ** 2 + offset[1] ** 2 + offset[2] ** 2)
+            if shift > 0.0:
+                distances[limb] += shift
+                if v + 1 < levels:
+                    distances[limb] = min(distances[limb], swept_distance(
+                        points[limb], count, axis, lower, upper, offset))
             off_axis = 0.0
             for p in range(count):
                 off_axis = max(off_axis, points[limb, p, i] ** 2 + points[limb, p, j] ** 2)
@@ -237,6 +252,32 @@ def sweep_chain(points, counts, active, axes, dofs, signs, angle_offsets, offset
                     points[limb, p, c] += offsets[v, limb, c]
             for c in range(3):
                 centres[limb, c] += offsets[v, limb, c]
+
+
+@compiled
+def swept_distance(points, count, axis, lower, upper, offset) -> float:
+    """The largest ``|offset + R x|`` for x in the hull of ``points[:count]`` and R the turns
+    about ``axis`` over [lower, upper]: how far a joint's swept set reaches from the origin
+    of its parent frame.
+
+    ``|e + R x|^2 = |e|^2 + |x|^2 + 2 e.R x`` (R keeps lengths), convex in x, so a
+    point's largest is at a vertex, and ``max over R of e.R x`` is ``|e|`` times the
+    exact swept support of the point along ``e / |e|`` (:func:`exact_swept_support`).
+    """
+    length = np.sqrt(offset[0] ** 2 + offset[1] ** 2 + offset[2] ** 2)
+    if length == 0.0:
+        return _farthest(points, count)
+    unit = np.empty((1, 3))
+    unit[0, :] = offset / length
+    columns = axis_columns(unit, axis)
+    along = np.empty(1)
+    largest = 0.0
+    for p in range(count):
+        exact_swept_support(points[p : p + 1], 1, axis, lower, upper, columns, along)
+        square = (points[p, 0] ** 2 + points[p, 1] ** 2 + points[p, 2] ** 2
+                  + length * length + 2.0 * length * along[0])
+        largest = max(largest, square)
+    return np.sqrt(largest)
 
 
 @compiled
