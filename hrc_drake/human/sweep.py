@@ -23,7 +23,7 @@ from hrc_drake.human.limits import rotation_bounds
 SUPPORT_ROUNDING = 1e-11
 
 #: The kernels' decorator. numpy's error model: no zero check (and raise) on every division
-#: and modulo, 10 % of an update, measured. Every division here has a guarded divisor; a
+#: and modulo, about 5 % of an update, measured. Every division here has a guarded divisor; a
 #: non-finite vertex would anyway fail safe (the certification refuses such polytopes).
 compiled = njit(cache=True, error_model="numpy")
 
