@@ -28,7 +28,7 @@ from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
 from hrc_drake.robot.path_sweep import PathSweepTable
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
-from hrc_drake.safety import SOLVERS, PreparedObstacles, SpeedScalingSolver
+from hrc_drake.safety import SOLVERS, PreparedObstacles, SafetyConfig, SpeedScalingSolver
 from hrc_drake.safety.certification import MotionCertifier, SlicedObstacles
 from hrc_drake.safety.lp import ClpScalingLp
 
@@ -128,7 +128,8 @@ def percentiles(samples) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--slices", type=int, default=6, help="occupancy slices (plane rows)")
+    parser.add_argument("--slices", type=int, default=SafetyConfig().slices,
+                        help="occupancy slices (plane rows; default: safety.slices)")
     parser.add_argument("--slow-down", type=float, default=0.0,
                         help="safety.slow_down_time (s; 0: off), timed beside the default")
     args = parser.parse_args()

@@ -29,8 +29,9 @@ class SafetyConfig:
     resume only when the minimum free distance exceeds this (paper Sec. V).
     ``restart_delay`` (s, plane rows): after a stop the robot may resume only when the
     restart is also certified had it begun this much later (`MotionCertifier.command`).
-    0.1 s is one slice spacing with the defaults ((Ts + period) / K = 0.084 s at 250 Hz,
-    rounded up), so the restart's first moments meet no slice it was not checked against.
+    0.1 s is at least one slice spacing ((Ts + period) / K: 0.042 s with the defaults,
+    0.084 s with 6 slices), so the restart's first moments meet no slice it was not
+    checked against.
     Measured on the suite's ``beside_cell_arms`` (a worker's arms within reach of the
     resting robot): 209 restarts in 30 s without a hysteresis, 165 with a 0.05 m clearance
     margin, 5 with 0.15 m, 2 with this delay; the delay kept 0.5 % more of the suite's cycle
@@ -46,7 +47,13 @@ class SafetyConfig:
     any part of a person can reach it; needs the time-sliced occupancy) or "keep_out"
     (the paper: the moving robot never enters the occupancy of the whole horizon).
     ``slices``: how many time slices the occupancy is predicted at, evenly spaced over the
-    horizon (1 for keep_out suffices; more slices follow the stop more closely).
+    horizon (1 for keep_out suffices; more slices follow the stop more closely). A motion
+    in (t_{k-1}, t_k] is checked against everything reachable by t_k, so the spacing is
+    reach given away: 12 by measurement. Against 6, on the same runs: the suite
+    (``hrc-drake compare``) 19.45 -> 19.72 cycles (24 slices: 19.81), 40 campaign draws of
+    workers near the path 6.40 -> 7.46 (24: 7.91), no contact with a moving robot in any;
+    one occupancy update of one worker 1.6 -> 2.9 ms (24: 4.9 ms), the control step
+    unchanged (``benchmarks/bench_control_step.py --slices``).
     With ``rows: plane`` the scenario's ``braking`` must be the controller's measured
     response: the certificate relies on it instead of on ``stopping_time``.
     ``slow_down_time`` (s): 0 (the default) takes the largest certified delta at every
@@ -72,7 +79,7 @@ class SafetyConfig:
     max_rise_rate: float = 2.0
     rows: str = "plane"
     semantics: str = "stop_before_contact"
-    slices: int = 6
+    slices: int = 12
     slow_down_time: float = 0.0
     slow_down_slices: int = 3
     law: str = "occupancy"
