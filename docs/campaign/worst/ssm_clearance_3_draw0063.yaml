@@ -1,0 +1,122 @@
+# Campaign 'case_study', draw 63 (seed 14) under ssm: clearance among the worst.
+# Its row: progress 0.2219 cycles, min clearance moving 0.5556 m, at rest 0.0756 m, stopped 5.824 s.
+# Replay: hrc-drake simulate ssm_clearance_3_draw0063.yaml
+based_on: ''
+name: case_study_draw0063_ssm
+robot:
+  segments_file: irb140/segments.yaml
+path:
+  waypoints_deg:
+  - [0.0, 0.0, 0.0, 0.0, 90.0, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [34.99, 49.5, -4.05, 0.0, 44.55, 0.0]
+  - [34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  - [-34.99, 47.27, -3.82, 0.0, 46.56, 0.0]
+  - [-34.99, 30.43, -10.84, 0.0, 70.41, 0.0]
+  times: [0.0, 1.4, 2.2, 3.0, 4.6, 5.4, 6.2]
+  cycle_time: 8.0
+  waypoint_names: [home, above_rack, pick, above_rack, above_box, place, above_box]
+safety:
+  stopping_time: 0.5
+  margin: 0.05
+  hysteresis_threshold: 0.15
+  restart_delay: 0.1
+  solver: clp
+  max_rise_rate: 2.0
+  rows: plane
+  semantics: stop_before_contact
+  slices: 12
+  slow_down_time: 0.0
+  slow_down_slices: 3
+  law: ssm
+  ssm:
+    human_speed: 1.6
+    intrusion_distance: 0.85
+    sensor_uncertainty: 0.0
+    robot_uncertainty: 0.0
+  zone:
+    reach: 0.81
+    human_speed: 1.6
+    intrusion_distance: 0.85
+braking:
+  latency: 0.1
+  stop_time: 0.3
+  resume_time: 0.5
+control_period: 0.004
+human:
+  dimensions:
+    stature: 1.87
+    hip_height: 1.0
+    neck_height: 1.6
+    shoulder_height: 1.495
+    shoulder_width: 0.4
+    torso_width: 0.45
+    torso_depth: 0.29
+    head_length: 0.21
+    head_breadth: 0.165
+    head_height: 0.25
+    upper_arm_length: 0.4
+    upper_arm_radius: 0.065
+    forearm_length: 0.31
+    hand_length: 0.21
+    forearm_radius: 0.06
+    hip_breadth: 0.385
+    hip_depth: 0.3
+    stride_half_length: 0.4
+    stance_half_width: 0.25
+  limits:
+    v_max: 1.6
+    omega_max: 4.0
+    rho_rate_max: 2.5
+    alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
+    arm_limits: recorded
+  base_model: unicycle
+  motion_aware:
+    enabled: false
+    acceleration_limit: 12.0
+    speed_limit: 2.07
+sensor:
+  rate: 15.71
+  latency: 0.048
+  dropouts: []
+humans:
+- name: worker0
+  waypoints:
+  - time: 0.0
+    p: [2.8735, 0.2122, -101.837, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 1.29
+    p: [2.8735, 0.2122, -101.837, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 1.537
+    p: [2.8735, 0.2122, -171.924, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 2.503
+    p: [1.113, -0.0376, -171.924, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 2.767
+    p: [1.113, -0.0376, -93.535, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  - time: 3.388
+    p: [1.113, -0.0376, -93.535, 2.725, 33.223, -6.785, -65.87, 174.163, -26.05, 135.09,
+      14.743, 77.546]
+  - time: 3.523
+    p: [1.113, -0.0376, -93.535, 2.725, 33.223, -6.785, -65.87, 174.163, -26.05, 135.09,
+      14.743, 77.546]
+  - time: 4.102
+    p: [1.113, -0.0376, -93.535, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
+  beyond_limits: true
+static_obstacles:
+- name: fence_back
+  center: [-1.2, 0.0, 0.9]
+  size: [0.05, 3.05, 1.8]
+- name: fence_left
+  center: [-0.45, 1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+- name: fence_right
+  center: [-0.45, -1.5, 0.9]
+  size: [1.5, 0.05, 1.8]
+irc5:
+  enabled: false
+  host: 127.0.0.1
+  port: 1025
+  period: 0.02
+duration: 8.0
+output_dir: ''
+replay_rate: 5.0
