@@ -21,6 +21,7 @@ from pydrake.common.yaml import yaml_load_typed
 from hrc_drake.human.base_motion import MotionAwareConfig
 from hrc_drake.human.limits import THETA, HumanLimits
 from hrc_drake.human.model import BodyDimensions, HumanModel
+from hrc_drake.human.occupancy import SweepSettings
 from hrc_drake.human.polytope import Polytope
 from hrc_drake.human.poses import CONFIGURATION_SIZE
 from hrc_drake.irc5.client import Irc5ClientConfig
@@ -70,17 +71,22 @@ class HumanModelConfig:
     back) or ``paper`` (the paper's sector, kept for comparison).
     ``motion_aware``: cap the base's walk by its measured velocity and an
     acceleration limit (:class:`~hrc_drake.human.base_motion.MotionAwareConfig`).
+    ``sweep``: how finely the occupancy is computed
+    (:class:`~hrc_drake.human.occupancy.SweepSettings`): tightness against time, every
+    setting conservative, so a cell with CPU to spare may buy tighter polytopes here.
     """
 
     dimensions: BodyDimensions = field(default_factory=BodyDimensions)
     limits: HumanLimits = field(default_factory=HumanLimits)
     base_model: str = "unicycle"
     motion_aware: MotionAwareConfig = field(default_factory=MotionAwareConfig)
+    sweep: SweepSettings = field(default_factory=SweepSettings)
 
     def validate(self, prefix: str = "scenario.human") -> None:
         self.dimensions.validate(f"{prefix}.dimensions")
         self.limits.validate(f"{prefix}.limits")
         self.motion_aware.validate(f"{prefix}.motion_aware")
+        self.sweep.validate(f"{prefix}.sweep")
         if self.base_model not in BASE_MODELS:
             raise ValueError(
                 f"{prefix}.base_model must be one of {BASE_MODELS}, got {self.base_model!r}"

@@ -184,6 +184,7 @@ def build_diagram(
             scenario.safety.stopping_time,
             sensor_period,
             scenario.human.base_model,
+            settings=scenario.human.sweep,
             slices=scenario.safety.slices if scenario.safety.rows == "plane" else 1,
             **plan_slices(scenario),
             motion=scenario.human.motion_aware,

@@ -1,3 +1,5 @@
+import copy
+
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
@@ -39,6 +41,26 @@ def test_simulation_diagram_has_every_system(scenario):
     assert connections[("speed_law", "controller_state")] == (
         "controller_response", "controller_state")
     assert connections[("speed_law", "tau")] == ("trajectory_source", "tau")
+
+
+def test_the_scenario_sweep_settings_reach_the_predictor(scenario):
+    """A finer sweep in the scenario is the one the Diagram predicts with: its polytopes
+    differ from the default's on the same poses (the forearm's at short horizons)."""
+    finer = copy.deepcopy(scenario)
+    finer.human.sweep.sample_up_to = 600
+    vertices = []
+    for each in (scenario, finer):
+        diagram, _ = build_diagram(each)
+        context = diagram.CreateDefaultContext()
+        source = diagram.GetSubsystemByName("pose_source")
+        poses = source.GetOutputPort("measured_configurations").Eval(
+            source.GetMyContextFromRoot(context))
+        occupancy = diagram.GetSubsystemByName("occupancy_predictor").predict(poses, 0.1)
+        assert occupancy.valid
+        vertices.append([polytope.vertices for polytope in occupancy.slices[0].polytopes])
+    assert len(vertices[0]) == len(vertices[1]) > 0
+    assert any(a.shape != b.shape or not np.allclose(a, b)
+               for a, b in zip(*vertices, strict=True))
 
 
 @pytest.mark.parametrize("law", ["occupancy", "ssm", "zone"])

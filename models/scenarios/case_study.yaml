@@ -46,7 +46,9 @@ braking:
 
 # The human model (Sec. IV): dimensions (hrc_drake.human.BodyDimensions, m), rate limits
 # (hrc_drake.human.HumanLimits: v_max m/s, omega_max, rho_rate_max, alpha_rate_max rad/s),
-# and the base motion model: unicycle | omnidirectional | paper.
+# and the base motion model: unicycle | omnidirectional | paper. Optional: motion_aware
+# (hrc_drake.human.base_motion.MotionAwareConfig) and sweep (how finely the occupancy is
+# computed, hrc_drake.human.occupancy.SweepSettings; e.g. sweep: {sample_up_to: 600}).
 human:
   base_model: unicycle
   limits:
