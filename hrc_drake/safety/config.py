@@ -33,10 +33,12 @@ class SafetyConfig:
     0.084 s with 6 slices), so the restart's first moments meet no slice it was not
     checked against.
     Measured on the suite's ``beside_cell_arms`` (a worker's arms within reach of the
-    resting robot): 209 restarts in 30 s without a hysteresis, 165 with a 0.05 m clearance
-    margin, 5 with 0.15 m, 2 with this delay; the delay kept 0.5 % more of the suite's cycle
-    than the 0.15 m margin. A delay that leaves a restart no room before the horizon's end
-    holds the robot at rest.
+    resting robot), with 6 slices: 209 restarts in 30 s without a hysteresis, 165 with a
+    0.05 m clearance margin, 5 with 0.15 m, 2 with this delay; the delay kept 0.5 % more of
+    the suite's cycle than the 0.15 m margin. With 12 slices: 215 restarts without it (154
+    of them stopped again within 0.1 s), 104 with 0.05 s, 2 with 0.1 s; the stutter
+    bought 5 % and 2.4 % more of that scenario's cycle. A delay that leaves a restart no
+    room before the horizon's end holds the robot at rest.
     ``solver``: "clp" (LP in MathematicalProgram with ClpSolver) or "closed_form".
     ``max_rise_rate`` (1/s): delta may rise at most this much per second (smooth
     resumption); drops are immediate. 0 turns the limit off.
