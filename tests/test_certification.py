@@ -15,13 +15,26 @@ from hrc_drake.human import HumanModel
 from hrc_drake.human.motion import MotionSegment, admissible_motion
 from hrc_drake.human.polytope import Polytope
 from hrc_drake.human.poses import HumanConfigurations
-from hrc_drake.robot.braking import BrakingConfig, StopProfile, committed_overrides, step_override
+from hrc_drake.robot.braking import (
+    BOUND_ROUNDING,
+    BrakingConfig,
+    StopProfile,
+    committed_overrides,
+    step_override,
+)
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
 from hrc_drake.robot.path_sweep import PathSweepTable
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.safety.certification import STATIC, MotionCertifier, SlicedObstacles
 from hrc_drake.safety.gjk import segment_hull_distance
+from hrc_drake.safety.separation import (
+    certify_motion,
+    certify_step,
+    command_bounds,
+    nearest_free_distance,
+    step_constraints,
+)
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 
 PERIOD = 0.004
@@ -294,6 +307,84 @@ def test_the_clp_program_and_the_closed_form_agree():
         state = (rng.uniform(), list(rng.uniform(size=PENDING)), rng.uniform())
         clp, closed = (c.certify(0.0, tau, ends, *state, obstacles).delta for c in certifiers)
         assert clp == pytest.approx(closed, abs=1e-9)
+
+
+def test_one_step_kernel_agrees_with_its_parts():
+    """`certify_step` (the step in one compiled call) gives the rows, the upper command and
+    the distance that the stop profile, the constraints and the scan give one by one."""
+    rng = np.random.default_rng(11)
+    plan = BrakingConfig(BRAKING.latency, 0.6, BRAKING.resume_time)
+    for case in range(60):
+        tau = rng.uniform(0.0, PATH.end_time())
+        ends = ends_at(tau)
+        ahead = ends_at(tau + 0.1)[M - 1] - ends[M - 1]  # where the tool is going
+        distance = rng.uniform(0.1, 0.7)
+        slices = [(PERIOD * (10 + 25 * k) + rng.uniform(0.0, 0.001),
+                   [polytope_near_tool(ends, ahead, distance - 0.05 * k, rng)[1],
+                    random_polytope(rng, rng.normal(size=3) * 2.0, 0.2)]) for k in range(6)]
+        static = [random_polytope(rng, np.array([0.0, 0.9, 0.3]), 0.1)] if case % 2 else []
+        obstacles = SlicedObstacles(slices, static)
+        applied, command = rng.uniform(size=2)
+        pending = rng.uniform(size=PENDING) if case % 3 else np.zeros(PENDING)
+        stop = plan if case % 4 == 0 else BRAKING
+        rise = np.inf if case % 5 else 0.008
+        keep_out = case % 7 == 0
+        now = rng.uniform(0.0, 0.004)
+        offset = TABLE.offset(tau)
+        first = int(np.floor(offset / TABLE.spacing))
+        clearance = np.asarray(KINEMATICS.clearance, dtype=float)
+        pairs = [np.full((M, obstacles.count), -1.0), np.zeros((M, obstacles.count, 4)),
+                 np.full((M, obstacles.count, 4), np.nan)]
+        twin = [a.copy() for a in pairs]
+        memory, twin_memory = np.zeros((M, obstacles.count, 3)), np.zeros((M, obstacles.count, 3))
+        size = obstacles.times.size + 2
+        rows, upper, nearest = certify_step(
+            ends, clearance, TABLE.samples, first, TABLE.window_size, TABLE.pad, TABLE.spacing,
+            offset, obstacles.vertices, obstacles.starts, obstacles.sizes, obstacles.low,
+            obstacles.high, obstacles.times, now, keep_out, *obstacles.slice_ranges,
+            *obstacles.ranges[STATIC], *obstacles.distance_ranges, applied, pending, command,
+            PERIOD, PERIOD / BRAKING.stop_time, PERIOD / BRAKING.resume_time,
+            PERIOD / stop.stop_time, PERIOD / stop.resume_time, rise, BOUND_ROUNDING,
+            np.empty(size), np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64),
+            *pairs[:2], memory, pairs[2])
+        profile = StopProfile(committed_overrides(applied, pending, command, PERIOD, BRAKING),
+                              PERIOD, stop)
+        expected_upper = min(1.0, max(min(max(command, 0.0), 1.0), profile.lo) + rise)
+        constraints = step_constraints(obstacles.times, now, PERIOD, keep_out,
+                                       *obstacles.slice_ranges, *obstacles.ranges[STATIC],
+                                       profile.max_steps)
+        bounds = np.empty(constraints[0].size)
+        segment, polytope = (np.empty(bounds.size, dtype=np.int64) for _ in range(2))
+        certify_motion(ends, clearance, TABLE.samples, first, TABLE.window_size, TABLE.pad,
+                       TABLE.spacing, offset, obstacles.vertices, obstacles.starts,
+                       obstacles.sizes, obstacles.low, obstacles.high, *constraints,
+                       profile.committed, profile.cumulative, PERIOD, profile.down,
+                       profile.final_override(expected_upper), bounds, segment, polytope,
+                       *twin[:2], twin_memory, twin[2])
+        expected_rows = [profile.command_bound(b) for b in bounds]
+        begin, end = obstacles.distance_ranges
+        expected_nearest = min(nearest_free_distance(
+            ends, clearance, obstacles.vertices, obstacles.starts, obstacles.sizes,
+            obstacles.low, obstacles.high, b, e, twin[0]) for b, e in zip(begin, end, strict=True))
+        assert upper == expected_upper
+        np.testing.assert_array_equal(rows, expected_rows)
+        assert nearest == expected_nearest
+        np.testing.assert_array_equal(pairs[0], twin[0])
+
+
+def test_command_bounds_are_the_stop_profiles():
+    rng = np.random.default_rng(12)
+    for _ in range(100):
+        profile = StopProfile(committed_overrides(rng.uniform(), rng.uniform(size=PENDING),
+                                                  rng.uniform(), PERIOD, BRAKING),
+                              PERIOD, BRAKING)
+        bounds = np.concatenate([
+            rng.uniform(profile.lo - 0.02, profile.hi + 0.02, 20),
+            [profile.lo, profile.hi, profile.lo - 0.5 * BOUND_ROUNDING,
+             profile.lo - 2.0 * BOUND_ROUNDING, np.inf, -np.inf]])
+        rows = np.empty(bounds.size)
+        command_bounds(bounds, profile.lo, profile.hi, BOUND_ROUNDING, rows)
+        np.testing.assert_array_equal(rows, [profile.command_bound(b) for b in bounds])
 
 
 def test_stop_profile_matches_the_controller_period_by_period():

@@ -37,17 +37,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from hrc_drake.robot.braking import BrakingConfig, StopProfile, committed_overrides
+from hrc_drake.robot.braking import BOUND_ROUNDING, BrakingConfig
 from hrc_drake.robot.path_sweep import PathSweepTable
 from hrc_drake.safety.config import SEMANTICS
 from hrc_drake.safety.distance import as_vertices
 from hrc_drake.safety.lp import SOLVERS, ClpScalingLp
 from hrc_drake.safety.scaling import ScalingResult
-from hrc_drake.safety.separation import (
-    certify_motion,
-    nearest_free_distance,
-    step_constraints,
-)
+from hrc_drake.safety.separation import certify_step
 
 #: Index of the static obstacles' group in `SlicedObstacles.group`.
 STATIC = -1
@@ -109,6 +105,15 @@ class SlicedObstacles:
         if not -len(slices) <= whole < max(len(slices), 1):
             raise ValueError(f"whole must index one of the {len(slices)} slices, got {whole}")
         self.whole = whole % self.times.size if self.times.size else STATIC
+        #: The polytopes ``min_distance`` is measured to, as [begin, end) arrays: the whole
+        #: stopping horizon's slice and the cell's (stacked after the last slice).
+        distance = [self.ranges[self.whole]]
+        if self.whole == self.times.size - 1:
+            distance = [(distance[0][0], self.count)]
+        elif self.whole != STATIC:
+            distance.append(self.ranges[STATIC])
+        self.distance_ranges = tuple(np.array([r[i] for r in distance], dtype=np.int64)
+                                     for i in (0, 1))
         #: Each slice's [begin, end) as arrays, for the kernel.
         self.slice_ranges = tuple(
             np.array([self.ranges[k][i] for k in range(self.times.size)], dtype=np.int64)
@@ -154,6 +159,9 @@ class MotionCertifier:
         self.solver = solver
         self._lp = ClpScalingLp() if solver == "clp" else None
         self._memory = np.zeros((0, 0, 3))
+        self._pairs = None
+        self._rows = np.empty(0)
+        self._pair_segment = self._pair_polytope = np.empty(0, dtype=np.int64)
         self.segment_count = self.clearance.size
         if table.samples.shape[0] != 2 * self.segment_count:
             raise ValueError("the path table and the clearances disagree on the segments")
@@ -171,7 +179,7 @@ class MotionCertifier:
         grid (the next slice reaches further by a whole spacing), so it does not restart
         and stop again at the sensor rate. Arguments as `certify`.
         """
-        pairs = self.new_pairs(obstacles) if isinstance(obstacles, SlicedObstacles) else None
+        pairs = self._reset_pairs(obstacles) if isinstance(obstacles, SlicedObstacles) else None
         if stopped and command <= 0.0 and restart_delay > 0.0:
             waits = np.zeros(max(1, math.ceil(restart_delay / self.period - 1e-9)))
             later = self.certify(now, tau, ends, applied,
@@ -210,12 +218,6 @@ class MotionCertifier:
         return ScalingResult(max(delta, 0.0), certified.min_distance, binding.binding,
                              "slowing down as planned", binding.binding_slice)
 
-    def _constraints(self, now: float, obstacles: SlicedObstacles, profile: StopProfile):
-        """The constraints of this step as arrays for `certify_motion` (`step_constraints`)."""
-        return step_constraints(obstacles.times, now, self.period,
-                                self.semantics == "keep_out", *obstacles.slice_ranges,
-                                *obstacles.ranges[STATIC], profile.max_steps)
-
     def certify(self, now: float, tau: float, ends: np.ndarray, applied: float, pending,
                 command: float, obstacles: SlicedObstacles, rise: float = np.inf,
                 extra_clearance: float = 0.0, stop: BrakingConfig | None = None,
@@ -238,11 +240,11 @@ class MotionCertifier:
         ``binding_slice``; ``status`` is "ok", "at rest" (nothing committed, nothing
         certified above 0), or why delta is 0.
         """
-        ends = np.asarray(ends, dtype=float)
-        pending = np.asarray(pending, dtype=float).reshape(-1)
-        scalars = (now, tau, applied, command, extra_clearance)
-        if not (math.isfinite(sum(scalars)) and np.all(np.isfinite(ends))
-                and np.all(np.isfinite(pending))):
+        ends = np.ascontiguousarray(ends, dtype=float)
+        pending = np.ascontiguousarray(pending, dtype=float).reshape(-1)
+        # One sum: NaN and inf propagate (an overflow to inf is refused too, fail safe).
+        if not math.isfinite(now + tau + applied + command + extra_clearance
+                             + float(ends.sum()) + float(pending.sum())):
             return ScalingResult.failed("non-finite input")
         if ends.shape != (2 * self.segment_count, 3):
             raise ValueError(f"ends must have shape ({2 * self.segment_count}, 3), "
@@ -266,6 +268,16 @@ class MotionCertifier:
         size = (self.segment_count, obstacles.count)
         return np.full(size, -1.0), np.zeros((*size, 4)), np.full((*size, 4), np.nan)
 
+    def _reset_pairs(self, obstacles: SlicedObstacles) -> tuple:
+        """`new_pairs`, kept between steps and reset (allocating them took a tenth of a
+        step): this step's segment ends make every earlier distance stale."""
+        if self._pairs is None or self._pairs[0].shape[1] != obstacles.count:
+            self._pairs = self.new_pairs(obstacles)
+        else:
+            self._pairs[0].fill(-1.0)
+            self._pairs[2].fill(np.nan)
+        return self._pairs
+
     def _memory_for(self, obstacles: SlicedObstacles) -> np.ndarray:
         """The directions that certified furthest, per (segment, polytope), kept from step to
         step (`certify_motion`); any direction is a valid plane, so a new occupancy keeps
@@ -277,44 +289,32 @@ class MotionCertifier:
 
     def _certify(self, now, tau, ends, applied, pending, command, obstacles, rise, extra,
                  stop, closed_form, pairs):
-        table = self.table
-        profile = StopProfile(
-            committed_overrides(applied, pending, command, self.period, self.braking),
-            self.period, stop)
-        upper = min(1.0, max(min(max(command, 0.0), 1.0), profile.lo) + rise)
-        constraints = self._constraints(now, obstacles, profile)
-        count = constraints[0].size
-        bounds = np.empty(count)
-        pair_segment = np.empty(count, dtype=np.int64)
-        pair_polytope = np.empty(count, dtype=np.int64)
+        table, braking, period = self.table, self.braking, self.period
         exact, planes, recalled = pairs if pairs is not None else self.new_pairs(obstacles)
-        clearance = self.clearance + extra
+        size = obstacles.times.size + 2
+        if self._rows.shape[0] < size:
+            self._rows = np.empty(size)
+            self._pair_segment = np.empty(size, dtype=np.int64)
+            self._pair_polytope = np.empty(size, dtype=np.int64)
+        clearance = self.clearance + extra if extra else self.clearance
         offset = table.offset(tau)
-        first = int(np.floor(offset / table.spacing))
-        certify_motion(ends, clearance, table.samples, first, table.window_size, table.pad,
-                       table.spacing, offset, obstacles.vertices, obstacles.starts,
-                       obstacles.sizes, obstacles.low, obstacles.high, *constraints,
-                       profile.committed, profile.cumulative, self.period, profile.down,
-                       profile.final_override(upper), bounds, pair_segment, pair_polytope,
-                       exact, planes, self._memory_for(obstacles), recalled)
-        # Each bound on the override x as a row on the command: delta <= b.
-        rows = np.array([profile.command_bound(b) for b in bounds.tolist()])
+        rows, upper, min_distance = certify_step(
+            ends, clearance, table.samples, int(np.floor(offset / table.spacing)),
+            table.window_size, table.pad, table.spacing, offset, obstacles.vertices,
+            obstacles.starts, obstacles.sizes, obstacles.low, obstacles.high, obstacles.times,
+            now, self.semantics == "keep_out", *obstacles.slice_ranges,
+            *obstacles.ranges[STATIC], *obstacles.distance_ranges, applied, pending, command,
+            period, period / braking.stop_time, period / braking.resume_time,
+            period / stop.stop_time, period / stop.resume_time, rise, BOUND_ROUNDING,
+            self._rows, self._pair_segment, self._pair_polytope, exact, planes,
+            self._memory_for(obstacles), recalled)
         delta, status = self._solve(rows, upper, None if closed_form else self._lp)
-        # The whole stopping horizon's occupancy and the cell (stacked after the slices).
-        ranges = [obstacles.ranges[obstacles.whole]]
-        if obstacles.whole == obstacles.times.size - 1:  # the cell's follow it
-            ranges = [(ranges[0][0], obstacles.count)]
-        elif obstacles.whole != STATIC:
-            ranges.append(obstacles.ranges[STATIC])
-        min_distance = min(nearest_free_distance(
-            ends, clearance, obstacles.vertices, obstacles.starts, obstacles.sizes,
-            obstacles.low, obstacles.high, begin, end, exact) for begin, end in ranges)
         binding, binding_slice = None, -1
         tightest = int(rows.argmin()) if rows.size else 0
         if rows.size and rows[tightest] < upper and rows[tightest] <= delta + 1e-9:
-            polytope = pair_polytope[tightest]
+            polytope = self._pair_polytope[tightest]
             if polytope >= 0:
-                binding = (int(pair_segment[tightest]), int(obstacles.index[polytope]))
+                binding = (int(self._pair_segment[tightest]), int(obstacles.index[polytope]))
                 binding_slice = int(obstacles.group[polytope])
         return ScalingResult(delta, float(max(min_distance, 0.0)), binding, status,
                              binding_slice)

@@ -19,7 +19,12 @@ to that limit.
 import numpy as np
 from numba import njit
 
-from hrc_drake.robot.ramp import ramp_largest_override, ramp_last_moving, ramp_progress
+from hrc_drake.robot.ramp import (
+    ramp_committed,
+    ramp_largest_override,
+    ramp_last_moving,
+    ramp_progress,
+)
 from hrc_drake.safety.gjk import segment_hull_distance, segment_hull_separation
 
 #: numba caches a compiled function by its own file's time stamp, not by the compiled
@@ -263,3 +268,67 @@ def nearest_free_distance(ends, clearance, vertices, starts, sizes, low, high, b
                 value = (exact[i, j] if known else box_gap(ends, i, m, low, high, j))
                 best = min(best, value - clearance[i])
     return best
+
+
+@njit(cache=True)
+def command_bounds(bounds, lo, hi, rounding, rows) -> None:
+    """Each bound on the free period's override ``x`` in [lo, hi] as the largest command
+    whose ``x`` stays within it (`StopProfile.command_bound`, ``rounding`` its
+    `BOUND_ROUNDING`), into ``rows``."""
+    for c in range(bounds.shape[0]):
+        x_max = bounds[c]
+        if x_max >= hi:
+            rows[c] = np.inf
+        elif x_max >= lo:
+            rows[c] = x_max
+        elif x_max >= lo - rounding:
+            rows[c] = lo
+        else:
+            rows[c] = -np.inf
+
+
+@njit(cache=True)
+def certify_step(ends, clearance, samples, first, window, pad, spacing, offset, vertices,
+                 starts, sizes, low, high, times, now, keep_out, slice_begin, slice_end,
+                 static_begin, static_end, distance_begin, distance_end, applied, pending,
+                 command, period, committed_down, committed_up, down, up, rise,
+                 bound_rounding, rows, pair_segment, pair_polytope, exact, planes, memory,
+                 recalled):
+    """One certificate (`MotionCertifier.certify`) in one call: returns (rows, upper,
+    smallest free distance).
+
+    The committed overrides (the controller's ramp rates ``committed_down`` and
+    ``committed_up`` per period, `ramp_committed`), then ``delta`` ramping down at ``down``
+    per period (``up``: the one step up the free period allows); ``upper`` is the largest
+    command considered (the last ``command`` plus ``rise``, counted from the slowest
+    override the ramp allows next), the constraints (`step_constraints`) are run by
+    `certify_motion`, and each bound on the free period's override becomes a row
+    ``delta <= rows[c]`` on the command (`StopProfile.command_bound`, ``bound_rounding``
+    its `BOUND_ROUNDING`). The distance is `nearest_free_distance`'s over the polytopes
+    ``distance_begin[r]..distance_end[r]`` of every range r. Fills ``rows`` and the pair
+    arrays (as `certify_motion`) for the constraints' count, ``rows.shape[0]`` at least.
+    """
+    committed = ramp_committed(applied, pending, command, committed_down, committed_up)
+    free = committed.shape[0]
+    last = committed[free - 1]
+    lo = max(0.0, last - down)
+    hi = min(1.0, last + up)
+    cumulative = np.cumsum(committed) * period
+    max_steps = free + int(np.ceil(1.0 / down)) + 2
+    upper = min(1.0, max(min(max(command, 0.0), 1.0), lo) + rise)
+    c_begin, c_end, c_start, c_stop, c_rest = step_constraints(
+        times, now, period, keep_out, slice_begin, slice_end, static_begin, static_end,
+        max_steps)
+    count = c_begin.shape[0]
+    bounds = np.empty(count)
+    certify_motion(ends, clearance, samples, first, window, pad, spacing, offset, vertices,
+                   starts, sizes, low, high, c_begin, c_end, c_start, c_stop, c_rest,
+                   committed, cumulative, period, down, min(max(upper, lo), hi), bounds,
+                   pair_segment, pair_polytope, exact, planes, memory, recalled)
+    command_bounds(bounds, lo, hi, bound_rounding, rows)
+    nearest = np.inf
+    for r in range(distance_begin.shape[0]):
+        nearest = min(nearest, nearest_free_distance(
+            ends, clearance, vertices, starts, sizes, low, high, distance_begin[r],
+            distance_end[r], exact))
+    return rows[:count], upper, nearest
