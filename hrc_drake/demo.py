@@ -8,6 +8,7 @@ stops, creeps at half speed and resumes, to show that the path never changes.
 """
 
 import argparse
+import gc
 from pathlib import Path
 
 import numpy as np
@@ -144,6 +145,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     meshcat = Meshcat(MeshcatParams(host=args.host, port=args.port))
     print(f"Open the viewer at {meshcat.web_url()}", flush=True)
+    _play(meshcat, args)
+    # The Diagram holds the Meshcat in reference cycles; Drake aborts when a Meshcat is
+    # destroyed outside its own thread, so they are freed here, not by a collection that
+    # might run in another thread (hrc_drake.replay.record_replay).
+    gc.collect()
+    return 0
+
+
+def _play(meshcat: Meshcat, args: argparse.Namespace) -> None:
+    """`main`'s run, in a frame of its own (its Diagram is garbage after)."""
     delta = None if args.scripted else args.delta
     diagram, source = build_demo(meshcat, args.path, delta, args.duration)
     simulator = Simulator(diagram)
@@ -153,4 +164,3 @@ def main(args: argparse.Namespace) -> int:
     tau = source.GetOutputPort("tau").Eval(context)[0]
     cycles = source.GetOutputPort("cycles").Eval(context)[0]
     print(f"Played {args.duration:g} s: {cycles:.0f} full cycles, path parameter tau = {tau:.3f} s")
-    return 0

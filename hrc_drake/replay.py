@@ -13,6 +13,7 @@ one of them when it opens the file. ``Meshcat.StaticHtml()`` bundles the
 viewer, the scene and the animation into one file that opens with no server.
 """
 
+import gc
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -73,7 +74,21 @@ def record_replay(
     ``times`` (n,), ``q`` (n, 6) and ``human_configurations`` (n, k, 12) are
     the log rows; ``occupancy_frames`` are ``(time, polytopes)`` snapshots of
     the predicted occupancy; each frame shows the latest one at its time.
+
+    The recording's Diagram and its ``MeshcatVisualizer`` hold ``meshcat`` in
+    reference cycles, which the garbage collector frees in whatever thread it
+    happens to run (Dask's event loop, the runner's perception thread). Drake
+    aborts the process when a Meshcat is destroyed outside the thread that made
+    it, so the cycles are collected here, before returning.
     """
+    _record(meshcat, times, q, human_configurations, model, occupancy_frames,
+            static_obstacles, rate)
+    gc.collect()
+
+
+def _record(meshcat, times, q, human_configurations, model, occupancy_frames,
+            static_obstacles, rate) -> None:
+    """`record_replay`'s recording, in a frame of its own (its Diagram is garbage after)."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     add_irb140(plant)

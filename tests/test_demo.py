@@ -4,7 +4,6 @@ import argparse
 
 import numpy as np
 import pytest
-from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
 from hrc_drake import cli, demo
@@ -14,11 +13,6 @@ def parse(argv):
     parser = argparse.ArgumentParser()
     demo.add_arguments(parser)
     return parser.parse_args(argv)
-
-
-@pytest.fixture(scope="module")
-def meshcat():
-    return Meshcat(MeshcatParams(host="localhost", port=0))
 
 
 def test_main_prints_the_url_and_plays(capsys):

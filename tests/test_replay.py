@@ -3,6 +3,7 @@
 import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -99,3 +100,29 @@ def test_replay_opens_in_chromium_and_shows_the_scene(tmp_path):
     # The scene commands are inlined (a thousand data: fetches take a browser minutes).
     assert "hrcDecode(" in text and 'fetch("data:application/octet-binary' not in text
     assert_scene_rendered(html, tmp_path)
+
+
+def test_the_replay_leaves_no_meshcat_for_another_thread_to_destroy(tmp_path):
+    """Drake aborts the process when a Meshcat dies outside the thread that made it; the
+    replay's Diagram held its Meshcat in reference cycles, so a collection in another
+    thread (Dask's event loop) killed a whole test run. Run in a child process: an abort
+    fails this test instead of the session."""
+    script = f"""
+import gc, threading
+import numpy as np
+from hrc_drake.human import HumanModel
+from hrc_drake.replay import write_replay_html
+gc.disable()  # only the collection below may free the cycles
+p = np.zeros(12)
+p[[7, 11]] = np.pi
+log = {{"time": np.linspace(0.0, 1.0, 11), "q": np.zeros((11, 6)),
+        "human_configurations": np.tile(p, (11, 1, 1))}}
+write_replay_html({str(tmp_path / "replay.html")!r}, log, HumanModel())
+collector = threading.Thread(target=gc.collect)
+collector.start()
+collector.join()
+print("alive")
+"""
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0 and "alive" in run.stdout, run.stderr[-2000:]

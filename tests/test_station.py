@@ -3,7 +3,6 @@ import copy
 import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import LeafSystem
 
@@ -132,8 +131,7 @@ def test_hardware_replaces_the_simulated_parts(scenario):
     assert handles.logger.log(simulator.get_context())["human_configurations"].shape[1] == 0
 
 
-def test_meshcat_gets_robot_humans_and_cell(scenario):
-    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+def test_meshcat_gets_robot_humans_and_cell(scenario, meshcat):
     diagram, handles = build_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
     simulator.AdvanceTo(0.1)

@@ -1,6 +1,4 @@
 import numpy as np
-import pytest
-from pydrake.geometry import Meshcat, MeshcatParams
 
 from hrc_drake.human import HumanModel
 from hrc_drake.human.polytope import Occupancy, OccupancySlice, Polytope
@@ -12,11 +10,6 @@ from hrc_drake.visualization import (
     hull_mesh,
     limb_rgb,
 )
-
-
-@pytest.fixture(scope="module")
-def meshcat():
-    return Meshcat(MeshcatParams(host="localhost", port=0))
 
 
 def cube(offset=(0.0, 0.0, 0.0)):
