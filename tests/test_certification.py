@@ -571,3 +571,15 @@ def test_an_occupancy_update_keeps_the_certified_continuation(pose, tau, rate, l
     pose[[7, 11]] = np.pi  # elbows straight (rounded above)
     case = ("unicycle", pose, still, tau, rate, latency, True)
     assert follow_updates(case) == []
+
+
+def test_stacked_vertices_are_in_c_order_whatever_the_polytopes_are():
+    """The compiled certificate takes C-ordered vertices; polytopes that are all in Fortran
+    order (a transposed array) stacked into Fortran order, and the kernel then loaded a
+    second compiled version of itself inside a control step (a 36-47 ms stall)."""
+    fortran = [np.asfortranarray(random_polytope(np.random.default_rng(k), np.zeros(3), 0.1))
+               for k in range(3)]
+    assert not fortran[0].flags.c_contiguous
+    obstacles = SlicedObstacles([(0.1, fortran[:2]), (0.2, fortran[1:])])
+    assert obstacles.vertices.flags.c_contiguous
+    np.testing.assert_array_equal(obstacles.vertices, np.concatenate(fortran[:2] + fortran[1:]))

@@ -88,7 +88,11 @@ class SlicedObstacles:
         sizes = np.fromiter((a.shape[0] for a in arrays), dtype=np.int64, count=self.count)
         self.sizes = sizes
         self.starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        self.vertices = np.concatenate(arrays) if arrays else np.zeros((0, 3))
+        # C order always: numpy keeps Fortran order when every input has it, and the kernel
+        # would then load another compiled version of itself inside a control step (a
+        # 36-47 ms stall, the loopback's two missed deadlines, when the first worker came).
+        self.vertices = (np.ascontiguousarray(np.concatenate(arrays)) if arrays
+                         else np.zeros((0, 3)))
         self.finite = bool(np.all(np.isfinite(self.vertices)))
         if arrays and self.finite:
             self.low = np.minimum.reduceat(self.vertices, self.starts, axis=0)
