@@ -205,3 +205,27 @@ def test_the_motion_aware_prediction_contains_the_clips_at_every_slice(name):
             worst = min(worst, float(inside.min()))
     assert measured > 10
     assert worst > 0.0
+
+
+def test_a_calibrated_body_is_re_estimated_once_a_window_after_its_history_fills(monkeypatch):
+    """The schedule counts every frame: by the history's length, which stops at
+    ``calibration_history``, a body seen that long was re-estimated at every frame."""
+    recording = real_recording("turn")
+    tries = []
+    estimate = BodyCalibration.estimate
+
+    def counted(calibration):
+        tries.append(calibration.frames_added)
+        return estimate(calibration)
+
+    monkeypatch.setattr(BodyCalibration, "estimate", counted)
+    looped = type(recording)(**{**vars(recording),
+                                "frames": [recording.frames[k % 30] for k in range(120)]})
+    config = LivePoseConfig(calibration_frames=12, calibration_history=24)
+    _, poses = _run_live(looped, config)
+    assert poses[40].bodies[0] is not None  # calibrated early, then only re-estimated
+    uncalibrated = [count for count in tries if count < 40]
+    assert all((count - 12) % 2 == 0 for count in uncalibrated)  # 12 // CALIBRATION_TRIES
+    assert [count for count in tries if count >= 40] == [48, 60, 72, 84, 96, 108, 120]
+    assert BodyCalibration(max_frames=3).add(recording.frames[0]).add(
+        recording.frames[1]).add(recording.frames[2]).add(recording.frames[3]).frames_added == 4

@@ -152,13 +152,15 @@ class BodyCalibration:
 
     ``min_frames`` frames and every length's uncertainty at most
     ``max_uncertainty`` (m) make it converge; at most ``max_frames`` recent
-    frames are kept (refined while tracked).
+    frames are kept (refined while tracked). ``frames_added`` counts every frame
+    measured, the dropped ones too (a schedule by ``len(samples)`` stalls at the cap).
     """
 
     min_frames: int = 30
     max_uncertainty: float = 0.05
     max_frames: int = 300
     samples: tuple = ()
+    frames_added: int = 0
 
     def validate(self, prefix: str = "calibration") -> None:
         if not (isinstance(self.min_frames, int) and self.min_frames >= 3):
@@ -173,7 +175,8 @@ class BodyCalibration:
         values = frame_measurements(keypoints)
         if values is None:
             return self
-        return replace(self, samples=(self.samples + (values,))[-self.max_frames :])
+        return replace(self, samples=(self.samples + (values,))[-self.max_frames :],
+                       frames_added=self.frames_added + 1)
 
     def estimate(self) -> CalibratedBody | None:
         """The calibrated body, or None until converged."""

@@ -24,6 +24,12 @@ from hrc_drake.tracking.udp import ReceiverConfig, SkeletonReceiver
 
 LOG = logging.getLogger("hrc_drake.tracking")
 
+CALIBRATION_TRIES = 6
+"""Estimates tried per ``calibration_frames`` frames while a body is not yet calibrated (every
+5th frame by default, 6 a second at 30 Hz): one costs about 10 ms of CPU over a full
+history, and the fallback body it replaces is the larger, so a later try only waits longer
+for a tighter fit, never less safe."""
+
 
 @dataclass
 class LivePoseConfig:
@@ -52,7 +58,9 @@ class LivePoseConfig:
       after this many frames, once its rigid lengths agree to within the
       uncertainty, and re-estimated every ``calibration_frames`` frames after
       (from the last ``calibration_history``); until then it is fitted with
-      the model's own body (the 95th percentile fallback). Both are logged.
+      the model's own body (the 95th percentile fallback), an estimate tried
+      :data:`CALIBRATION_TRIES` times every ``calibration_frames`` frames. Both
+      are logged.
     - ``pelvis_error`` (m): a bound on the tracker's error of the pelvis keypoint's
       horizontal position, for the base velocity
       (:mod:`hrc_drake.human.base_motion`); inf (the default): not stated, so no
@@ -396,9 +404,15 @@ class LiveHumanPoseSource(LeafSystem):
                 previous.calibration, previous.body, previous.model or self._model
             )
         calibration = calibration.add(keypoints)
-        count = len(calibration.samples)
-        due = calibrated is None or count % config.calibration_frames == 0
-        estimate = calibration.estimate() if due and count >= config.calibration_frames else None
+        # Counted over every frame measured: the history's length stops at its cap, and a
+        # schedule by it then re-estimated at every frame once a body had been seen for
+        # calibration_history frames (~10 ms of CPU each, most of the tracker's time).
+        count, every = calibration.frames_added, config.calibration_frames
+        if calibrated is None:  # tried until it converges, a few times a window
+            every = max(1, every // CALIBRATION_TRIES)
+        due = count >= config.calibration_frames and (
+            count - config.calibration_frames) % every == 0
+        estimate = calibration.estimate() if due else None
         changed = calibrated is None or (
             estimate is not None and estimate.dimensions != calibrated.dimensions
         )
