@@ -222,10 +222,15 @@ def test_a_calibrated_body_is_re_estimated_once_a_window_after_its_history_fills
     looped = type(recording)(**{**vars(recording),
                                 "frames": [recording.frames[k % 30] for k in range(120)]})
     config = LivePoseConfig(calibration_frames=12, calibration_history=24)
-    _, poses = _run_live(looped, config)
+
+    def unmeasurable(k, keypoints):  # after the 60th frame, five that give it nothing
+        return {} if 60 <= k <= 64 else keypoints
+
+    _, poses = _run_live(looped, config, unmeasurable)
+    assert len(tries) == len(set(tries))  # a frame that adds nothing is no new try
     assert poses[40].bodies[0] is not None  # calibrated early, then only re-estimated
     uncalibrated = [count for count in tries if count < 40]
     assert all((count - 12) % 2 == 0 for count in uncalibrated)  # 12 // CALIBRATION_TRIES
-    assert [count for count in tries if count >= 40] == [48, 60, 72, 84, 96, 108, 120]
+    assert [count for count in tries if count >= 40] == [48, 60, 72, 84, 96, 108]
     assert BodyCalibration(max_frames=3).add(recording.frames[0]).add(
         recording.frames[1]).add(recording.frames[2]).add(recording.frames[3]).frames_added == 4

@@ -403,6 +403,7 @@ class LiveHumanPoseSource(LeafSystem):
             calibration, calibrated, model = (
                 previous.calibration, previous.body, previous.model or self._model
             )
+        seen = calibration.frames_added
         calibration = calibration.add(keypoints)
         # Counted over every frame measured: the history's length stops at its cap, and a
         # schedule by it then re-estimated at every frame once a body had been seen for
@@ -410,8 +411,8 @@ class LiveHumanPoseSource(LeafSystem):
         count, every = calibration.frames_added, config.calibration_frames
         if calibrated is None:  # tried until it converges, a few times a window
             every = max(1, every // CALIBRATION_TRIES)
-        due = count >= config.calibration_frames and (
-            count - config.calibration_frames) % every == 0
+        due = count > seen and count >= config.calibration_frames and (
+            count - config.calibration_frames) % every == 0  # a frame not measured adds nothing
         estimate = calibration.estimate() if due else None
         changed = calibrated is None or (
             estimate is not None and estimate.dimensions != calibrated.dimensions
