@@ -77,7 +77,7 @@ def record_replay(
 
     The recording's Diagram and its ``MeshcatVisualizer`` hold ``meshcat`` in
     reference cycles, which the garbage collector frees in whatever thread it
-    happens to run (Dask's event loop, the runner's perception thread). Drake
+    happens to run (Dask's event loop, a simulated controller's thread). Drake
     aborts the process when a Meshcat is destroyed outside the thread that made
     it, so the cycles are collected here, before returning.
     """

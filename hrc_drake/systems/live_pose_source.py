@@ -26,9 +26,9 @@ LOG = logging.getLogger("hrc_drake.tracking")
 
 CALIBRATION_TRIES = 6
 """Estimates tried per ``calibration_frames`` frames while a body is not yet calibrated (every
-5th frame by default, 6 a second at 30 Hz): one costs about 10 ms of CPU over a full
-history, and the fallback body it replaces is the larger, so a later try only waits longer
-for a tighter fit, never less safe."""
+5th frame by default, 6 a second at 30 Hz): one costs p50 2.1 ms, p99 3.2 ms of CPU over a
+full history (300 frames of a real clip), and the fallback body it replaces is the larger,
+so a later try only waits longer for a tighter fit, never less safe."""
 
 
 @dataclass
@@ -407,7 +407,7 @@ class LiveHumanPoseSource(LeafSystem):
         calibration = calibration.add(keypoints)
         # Counted over every frame measured: the history's length stops at its cap, and a
         # schedule by it then re-estimated at every frame once a body had been seen for
-        # calibration_history frames (~10 ms of CPU each, most of the tracker's time).
+        # calibration_history frames (2.1 ms of CPU each, p50: most of the tracker's time).
         count, every = calibration.frames_added, config.calibration_frames
         if calibrated is None:  # tried until it converges, a few times a window
             every = max(1, every // CALIBRATION_TRIES)
