@@ -119,15 +119,28 @@ class StationHandles:
     human_visualizer: HumanOccupancyVisualizer | None = None
 
 
+def stop_horizon(scenario: Scenario) -> float:
+    """How long (s) after a control step the occupancy's slices must reach, the predictor's
+    stopping time. With plane rows, the longest the certified motion can last
+    (`BrakingConfig.motion_time`: the certificate asks for rest by the last slice, so a
+    shorter horizon would only stop the robot, never let it move unsafely); slices beyond
+    it constrain a robot already at rest, and cost an update ~8 % each. With the paper's
+    rows, ``safety.stopping_time``: its rows hold the speed for that long."""
+    safety = scenario.safety
+    if safety.law == "occupancy" and safety.rows == "plane":
+        return scenario.braking.motion_time(scenario.control_period)
+    return safety.stopping_time
+
+
 def plan_slices(scenario: Scenario) -> dict:
     """The occupancy slices a planned slow-down needs (``safety.slow_down_time``), as the
-    predictor's keyword arguments: out to the stopping time lengthened by how much longer
+    predictor's keyword arguments: out to the stop horizon lengthened by how much longer
     the planned descent is than the controller's stop (the same margin over the motion)."""
     safety = scenario.safety
     if not (safety.law == "occupancy" and safety.slow_down_time > 0.0):
         return {}
     longer = safety.slow_down_time - scenario.braking.stop_time
-    return {"plan_horizon": safety.stopping_time + max(longer, 0.0),
+    return {"plan_horizon": stop_horizon(scenario) + max(longer, 0.0),
             "plan_slices": safety.slow_down_slices}
 
 
@@ -181,7 +194,7 @@ def build_diagram(
         "occupancy_predictor",
         predictor_type(
             model,
-            scenario.safety.stopping_time,
+            stop_horizon(scenario),
             sensor_period,
             scenario.human.base_model,
             settings=scenario.human.sweep,

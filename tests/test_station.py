@@ -7,8 +7,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import LeafSystem
 
 from hrc_drake.human.poses import HumanConfigurations
-from hrc_drake.scenario import load_scenario
-from hrc_drake.station import Hardware, build_diagram
+from hrc_drake.scenario import HumanWaypoint, load_scenario
+from hrc_drake.simulation import run_scenario
+from hrc_drake.station import Hardware, build_diagram, stop_horizon
 
 
 @pytest.fixture(scope="module")
@@ -170,3 +171,34 @@ def test_irc5_enabled_sends_delta_to_a_simulated_controller(scenario):
         # The worker is at the door: full speed commanded, and applied by the controller.
         assert status.last_command == pytest.approx(1.0)
         assert status.applied_override > 0.5
+
+
+def _far_worker(scenario, duration=2.0):
+    """The case study with its worker standing 6 m from the robot, for ``duration`` s."""
+    far = copy.deepcopy(scenario)
+    far.duration = duration
+    standing = [6.0, -0.35, 180, 0, 0, 0, 0, 170, 0, 0, 0, 170]
+    far.humans = far.humans[:1]
+    far.humans[0].waypoints = [HumanWaypoint(0.0, standing), HumanWaypoint(duration, standing)]
+    return far
+
+
+def _commanded(scenario):
+    return run_scenario(scenario).log["delta_commanded"]
+
+
+def test_the_slices_reach_just_past_the_certified_stop(scenario, monkeypatch):
+    """With plane rows the slices reach the braking's motion (`stop_horizon`) past every
+    step: a worker far away leaves the robot at full speed at every step once it has risen
+    (the certificate asks for rest by the last slice, so every phase of the prediction's
+    grid must let a stop from full speed end in time); a horizon one control period
+    shorter leaves some step short of it."""
+    far = _far_worker(scenario)
+    horizon = stop_horizon(far)
+    assert horizon == pytest.approx(far.braking.motion_time(far.control_period))
+    assert horizon < far.safety.stopping_time  # the braking's 0.412 s, not Ts's 0.5 s
+    risen = int(1.0 / far.control_period)  # the rise limit and the delay: 0.6 s at most
+    assert np.all(_commanded(far)[risen:] == 1.0)
+    shorter = horizon - far.control_period
+    monkeypatch.setattr("hrc_drake.station.stop_horizon", lambda _: shorter)
+    assert np.any(_commanded(far)[risen:] < 1.0)

@@ -65,6 +65,16 @@ class BrakingConfig:
                 "raise Ts or make the controller respond faster"
             )
 
+    def motion_time(self, period: float) -> float:
+        """How long (s) the robot may still move after a control step at ``period``: the
+        period now, the delay line, the command the controller reads now, the new command's
+        own period, then the ramp from full speed (`StopProfile`), each a whole number of
+        periods, counted as the certificate counts them (`ramp_last_moving`). The
+        occupancy's slices must reach this far past every step that uses them (the
+        certificate asks for rest by the last slice)."""
+        committed = np.ones(self.delay_steps(period) + 2)
+        return (ramp_last_moving(committed, 1.0, period / self.stop_time) + 1) * period
+
     def delay_steps(self, period: float) -> int:
         """The latency as a whole number of control periods (rounded up: never faster)."""
         return int(np.ceil(self.latency / period - 1e-9))

@@ -22,15 +22,17 @@ class SafetyConfig:
     ``stopping_time`` (Ts, s): the time the robot needs to stop from the commanded
     speed. ABB publishes no IRB 140 stopping data (facts.md); 0.5 s is conservative
     for a 6 kg arm near full speed and covers the default braking model of the
-    controller (latency 0.1 s + ramp 0.3 s, `BrakingConfig.check_within`). The
-    human prediction horizon must cover it too.
+    controller (latency 0.1 s + ramp 0.3 s, `BrakingConfig.check_within`). With the
+    paper's rows the human prediction's horizon covers it; with plane rows the
+    certificate asks for rest by the last slice, so the slices cover the braking's own
+    motion instead (`BrakingConfig.motion_time`, 0.412 s at 250 Hz; `station.stop_horizon`).
     ``margin`` (m): added to each segment's radius to give its clearance Delta.
     ``hysteresis_threshold`` (m, the paper's rows): after a stop (delta = 0) the robot may
     resume only when the minimum free distance exceeds this (paper Sec. V).
     ``restart_delay`` (s, plane rows): after a stop the robot may resume only when the
     restart is also certified had it begun this much later (`MotionCertifier.command`).
-    0.1 s is at least one slice spacing ((Ts + period) / K: 0.042 s with the defaults,
-    0.084 s with 6 slices), so the restart's first moments meet no slice it was not
+    0.1 s is at least one slice spacing (the horizon over K: 0.037 s with the defaults,
+    0.074 s with 6 slices), so the restart's first moments meet no slice it was not
     checked against.
     Measured on the suite's ``beside_cell_arms`` (a worker's arms within reach of the
     resting robot), with 6 slices: 209 restarts in 30 s without a hysteresis, 165 with a
@@ -55,7 +57,11 @@ class SafetyConfig:
     (``hrc-drake compare``) 19.45 -> 19.72 cycles (24 slices: 19.81), 40 campaign draws of
     workers near the path 6.40 -> 7.46 (24: 7.91), no contact with a moving robot in any;
     one occupancy update of one worker 1.6 -> 2.9 ms (24: 4.9 ms), the control step
-    unchanged (``benchmarks/bench_control_step.py --slices``).
+    unchanged (``benchmarks/bench_control_step.py --slices``). Those were over Ts + the
+    sensor period (0.533 s); over the braking's motion (0.445 s) the same 12 slices are
+    0.037 s apart instead of 0.044 s: the suite 19.798 -> 19.836 cycles and the 40 draws
+    (seed 14, today's spec) 7.874 -> 8.052, at the same CPU; 10 slices (the old spacing)
+    give 19.817 and 7.881 for about 15 % less CPU per update. No contact while moving in any.
     With ``rows: plane`` the scenario's ``braking`` must be the controller's measured
     response: the certificate relies on it instead of on ``stopping_time``.
     ``slow_down_time`` (s): 0 (the default) takes the largest certified delta at every

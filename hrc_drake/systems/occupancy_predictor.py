@@ -21,9 +21,11 @@ class OccupancyPredictor(LeafSystem):
     """Every ``period``, the polytopes each human can occupy before the robot can stop.
 
     The horizon of human ``i`` is ``stopping_time + (t - times[i]) + period``:
-    the robot's stopping time, plus the age of the measurement (latency and
-    processing: a late measurement gives a larger, still safe, prediction),
-    plus the period during which this prediction is used. The prediction is
+    how long the robot may still move after a step (the station passes
+    `station.stop_horizon`: the braking's motion with plane rows, Ts with the
+    paper's), plus the age of the measurement (latency and processing: a late
+    measurement gives a larger, still safe, prediction), plus the period during
+    which this prediction is used. The prediction is
     computed in a periodic unrestricted update (and at initialization) and
     held in state; ``occupancy`` reads it, ``horizon`` is the longest horizon
     used (0 with no humans). Each human is predicted with its own body

@@ -66,10 +66,10 @@ class SpeedScaling(LeafSystem):
     ``binding`` is [segment, polytope, slice] of the row that limits delta, -1 where none
     does (the slice is -1 with the paper's rows).
 
-    Fail safe: an invalid occupancy, one predicted over a horizon shorter than
-    ``config.stopping_time``, an unconnected input, non-finite ``q``, ``v_nominal``,
-    ``tau`` or ``controller_state``, or any exception gives delta = 0 and sets the stopped
-    flag.
+    Fail safe: an invalid occupancy, one predicted over a horizon shorter than the stop
+    (``config.stopping_time``; with plane rows the braking's ``motion_time``), an
+    unconnected input, non-finite ``q``, ``v_nominal``, ``tau`` or ``controller_state``, or
+    any exception gives delta = 0 and sets the stopped flag.
 
     .. pydrake_system::
 
@@ -103,11 +103,15 @@ class SpeedScaling(LeafSystem):
                 raise ValueError(f"static_obstacles[{i}] has non-finite vertices")
         self._plane = config.rows == "plane"
         pending = 0
+        #: The shortest occupancy horizon that covers the stop: Ts for the paper's rows,
+        #: the braking's motion for plane rows (`BrakingConfig.motion_time`).
+        self._horizon = config.stopping_time
         if self._plane:
             if path is None or braking is None:
                 raise ValueError("SpeedScaling with rows 'plane' needs the path and the braking")
             braking.check_within(config.stopping_time, "braking")
             pending = braking.delay_steps(self._period)
+            self._horizon = braking.motion_time(self._period)
             longest = max(braking.stop_time, config.slow_down_time)
             reach = (pending + 3 + np.ceil(longest / self._period)) * self._period
             table = PathSweepTable(segment_kinematics, path,
@@ -178,9 +182,9 @@ class SpeedScaling(LeafSystem):
         occupancy = ports[0].Eval(context)
         if not isinstance(occupancy, Occupancy) or not occupancy.valid:
             return ScalingResult.failed("occupancy invalid")
-        if occupancy.polytopes and not occupancy.horizon >= self._config.stopping_time:
-            # A prediction shorter than the stopping time does not cover the stop.
-            return ScalingResult.failed("occupancy horizon shorter than the stopping time")
+        if occupancy.polytopes and not occupancy.horizon >= self._horizon:
+            # A prediction shorter than the stop does not cover it.
+            return ScalingResult.failed("occupancy horizon shorter than the stop")
         q = np.asarray(ports[1].Eval(context), dtype=float)
         v_nominal = np.asarray(ports[2].Eval(context), dtype=float)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v_nominal))):
