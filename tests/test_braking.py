@@ -1,7 +1,12 @@
 import numpy as np
 import pytest
 
-from hrc_drake.robot.braking import BrakingConfig, step_override
+from hrc_drake.robot.braking import (
+    BrakingConfig,
+    StopProfile,
+    committed_overrides,
+    step_override,
+)
 
 
 def run(config, commands, period):
@@ -47,3 +52,20 @@ def test_delay_steps_rounds_up():
 def test_bad_values_name_the_field():
     with pytest.raises(ValueError, match="braking.stop_time"):
         BrakingConfig(stop_time=-1.0).validate()
+
+
+@pytest.mark.parametrize("latency, stop_time, period", [
+    (0.1, 0.3, 0.004), (0.1, 0.3, 0.02), (0.12, 0.25, 0.004), (0.05, 0.37, 0.003)])
+def test_motion_time_is_the_longest_certified_motion(latency, stop_time, period):
+    """From full speed, with every override in the delay line at 1, a command of 1 moves the
+    robot until exactly `motion_time` (the last moving period's end); never less than the
+    braking's own latency + stop_time."""
+    config = BrakingConfig(latency, stop_time, 0.5)
+    pending = np.ones(config.delay_steps(period))
+    profile = StopProfile(committed_overrides(1.0, pending, 1.0, period, config), period, config)
+    moving = profile.last_moving_step(1.0) + 1
+    assert config.motion_time(period) == pytest.approx(moving * period)
+    assert config.motion_time(period) >= config.time_to_stop()
+    slower = StopProfile(committed_overrides(0.5, 0.5 * pending, 0.5, period, config), period,
+                         config)
+    assert (slower.last_moving_step(0.5) + 1) * period <= config.motion_time(period)
