@@ -13,7 +13,7 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Meshcat, Rgba
+from pydrake.geometry import Meshcat, MeshcatParams, Rgba
 from pydrake.systems.framework import LeafSystem
 from scipy.spatial import ConvexHull, QhullError
 
@@ -34,6 +34,27 @@ OBSTACLE_RGBA = Rgba(0.55, 0.55, 0.55, 0.6)
 PREDICTION_ALPHA = 0.25
 SLICE_ALPHA = 0.12
 BODY_ALPHA = 0.9
+
+
+_PROCESS_MESHCATS: dict = {}
+
+
+def start_meshcat(host: str = "localhost", port: int | None = None) -> Meshcat:
+    """This process's Meshcat on ``host`` (and ``port``; None: Drake's first free one from
+    7000), made at the first call and kept until the process exits: a notebook cell that
+    calls it again gets the same viewer (``Delete()`` clears its scene).
+
+    Drake aborts the process when a Meshcat is destroyed outside the thread that made it,
+    and a Diagram drawing into one holds it in reference cycles. A cell re-run that made a
+    new Meshcat left the old one's last references in such cycles, and a collection in
+    another thread (ipykernel's run Python too) then killed the kernel
+    (``meshcat.cc:817 IsThread(main_thread_id_)``). Kept here, none is freed before exit.
+    """
+    key = (host, port)
+    if key not in _PROCESS_MESHCATS:
+        params = MeshcatParams(host=host) if port is None else MeshcatParams(host=host, port=port)
+        _PROCESS_MESHCATS[key] = Meshcat(params)
+    return _PROCESS_MESHCATS[key]
 
 
 def limb_rgb(limb: str) -> tuple:

@@ -1,3 +1,6 @@
+import subprocess
+import sys
+
 import numpy as np
 
 from hrc_drake.human import HumanModel
@@ -87,3 +90,36 @@ def test_visualizer_system_draws_and_deletes(meshcat):
     assert not meshcat.HasPath("sys/humans/0/thorax")
     assert not meshcat.HasPath("sys/occupancy/human_0_head_0")
     assert not meshcat.HasPath("sys/occupancy_slices/slice_0/human_0_head_0")
+
+
+def test_a_cell_run_again_gets_the_same_meshcat_and_the_kernel_survives():
+    """`start_meshcat` called again (a notebook cell re-run) returns the viewer it made, so
+    no Meshcat is left for a collection in another thread to destroy: Drake aborts the
+    process then (with a new Meshcat per run this script dies, `meshcat.cc:817`). Run in a
+    child process: an abort fails this test instead of the session."""
+    script = """
+import gc, threading
+from pydrake.geometry import MeshcatVisualizer, SceneGraph
+from pydrake.systems.framework import DiagramBuilder
+from hrc_drake.visualization import start_meshcat
+gc.disable()  # only the collection below may free the cycles
+def cell():
+    meshcat = start_meshcat(port=0)
+    builder = DiagramBuilder()
+    scene_graph = builder.AddSystem(SceneGraph())
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    diagram.ForcedPublish(diagram.CreateDefaultContext())
+    return meshcat
+first = cell()
+again = cell()
+assert again is first
+del first, again
+collector = threading.Thread(target=gc.collect)
+collector.start()
+collector.join()
+print("alive")
+"""
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0 and "alive" in run.stdout, run.stderr[-2000:]
