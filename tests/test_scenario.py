@@ -172,11 +172,11 @@ def test_motion_aware_prediction_is_off_by_default_and_its_limits_are_checked(tm
 
 
 def test_occupancy_sweep_settings_load_from_the_scenario_and_are_checked(tmp_path):
-    assert load_scenario().human.sweep.sample_up_to == 150
+    assert load_scenario().human.sweep.sample_up_to == 600
     text = model_file("scenarios/case_study.yaml").read_text()
     good = tmp_path / "good.yaml"
-    good.write_text(text.replace("\nhuman:\n", "\nhuman:\n  sweep: {sample_up_to: 600}\n", 1))
-    assert load_scenario(good).human.sweep.sample_up_to == 600
+    good.write_text(text.replace("\nhuman:\n", "\nhuman:\n  sweep: {sample_up_to: 150}\n", 1))
+    assert load_scenario(good).human.sweep.sample_up_to == 150
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace("\nhuman:\n", "\nhuman:\n  sweep: {pruning_normals: 4}\n", 1))
     with pytest.raises(ValueError, match=r"scenario\.human\.sweep\.pruning_normals"):

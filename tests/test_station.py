@@ -44,10 +44,10 @@ def test_simulation_diagram_has_every_system(scenario):
 
 
 def test_the_scenario_sweep_settings_reach_the_predictor(scenario):
-    """A finer sweep in the scenario is the one the Diagram predicts with: its polytopes
+    """Another sweep in the scenario is the one the Diagram predicts with: its polytopes
     differ from the default's on the same poses (the forearm's at short horizons)."""
     finer = copy.deepcopy(scenario)
-    finer.human.sweep.sample_up_to = 600
+    finer.human.sweep.sample_up_to = 150
     vertices = []
     for each in (scenario, finer):
         diagram, _ = build_diagram(each)

@@ -378,7 +378,7 @@ def test_prism_holds_every_turn(seed, width):
 
 @settings(deadline=None, max_examples=25)
 @given(seed=st.integers(0, 2**32 - 1), fit_pruning=st.booleans(),
-       sample_up_to=st.sampled_from([8, 40, 150]))
+       sample_up_to=st.sampled_from([8, 40, 150, 600]))
 def test_sweep_chain_contains_the_chain_and_its_reach_ball(seed, fit_pruning, sample_up_to):
     """A forearm box through elbow and shoulder: every pose inside the points' hull and the ball."""
     rng = np.random.default_rng(seed)

@@ -79,7 +79,10 @@ class SweepSettings:
     ``arc_tolerance`` (m; ``r (1 / cos(delta / 2) - 1)`` at radius r from the axis).
     A limb whose arc samples would exceed ``sample_up_to`` points is swept exactly
     along ``pruning_normals`` even directions (42: the subdivided icosahedron, at
-    most 80 vertices) and replaced by the vertices of that fixed-normal polytope,
+    most 80 vertices) and replaced by the vertices of that fixed-normal polytope
+    (600: the forearm stays samples through the humeral rotation, which brings its mean
+    overshoot at 0.2 s under 0.15 m, 0.129-0.133 against 0.147-0.152 with 150, for
+    25-35 % more time an update, measured),
     fitted by flips if ``fit_pruning`` (else the enclosing vertices: 0.01-0.02 m
     looser on the arms, measured, and 20 % faster). Arm limbs are swept as their
     boxes, or as the capsule around them if ``arm_cores`` (two points instead of
@@ -101,7 +104,7 @@ class SweepSettings:
 
     max_arc: float = float(np.radians(60.0))
     arc_tolerance: float = 0.01
-    sample_up_to: int = 150
+    sample_up_to: int = 600
     pruning_normals: int = 42
     fit_pruning: bool = True
     arm_cores: bool = False

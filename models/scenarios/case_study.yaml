@@ -48,7 +48,7 @@ braking:
 # (hrc_drake.human.HumanLimits: v_max m/s, omega_max, rho_rate_max, alpha_rate_max rad/s),
 # and the base motion model: unicycle | omnidirectional | paper. Optional: motion_aware
 # (hrc_drake.human.base_motion.MotionAwareConfig) and sweep (how finely the occupancy is
-# computed, hrc_drake.human.occupancy.SweepSettings; e.g. sweep: {sample_up_to: 600}).
+# computed, hrc_drake.human.occupancy.SweepSettings; e.g. sweep: {sample_up_to: 150}: cheaper, looser).
 human:
   base_model: unicycle
   limits:
