@@ -124,8 +124,8 @@ def stop_horizon(scenario: Scenario) -> float:
     stopping time. With plane rows, the longest the certified motion can last
     (`BrakingConfig.motion_time`: the certificate asks for rest by the last slice, so a
     shorter horizon would only stop the robot, never let it move unsafely); slices beyond
-    it constrain a robot already at rest, and cost an update ~8 % each. With the paper's
-    rows, ``safety.stopping_time``: its rows hold the speed for that long."""
+    it would constrain a robot already at rest, each one more to predict at every update.
+    With the paper's rows, ``safety.stopping_time``: its rows hold the speed for that long."""
     safety = scenario.safety
     if safety.law == "occupancy" and safety.rows == "plane":
         return scenario.braking.motion_time(scenario.control_period)
