@@ -428,10 +428,13 @@ MODEL = HumanModel()
 PREDICTORS = {}
 
 
-def predictor(base_model: str, sensor_period: float, slices: int) -> OccupancyPredictor:
-    key = (base_model, sensor_period, slices)
+def predictor(base_model: str, sensor_period: float, slices: int,
+              stop_horizon: float = 0.5) -> OccupancyPredictor:
+    """The predictor over ``stop_horizon`` (s) after each update: Ts, or the braking's
+    motion as `station.stop_horizon` gives plane rows."""
+    key = (base_model, sensor_period, slices, stop_horizon)
     if key not in PREDICTORS:
-        PREDICTORS[key] = OccupancyPredictor(MODEL, 0.5, sensor_period, base_model,
+        PREDICTORS[key] = OccupancyPredictor(MODEL, stop_horizon, sensor_period, base_model,
                                              slices=slices)
     return PREDICTORS[key]
 
@@ -471,7 +474,8 @@ def closed_loop_cases(draw):
     latency = draw(st.floats(0.0, 0.1))
     slices = draw(st.integers(1, 8))
     semantics = draw(st.sampled_from(["stop_before_contact", "keep_out"]))
-    return base_model, p0, segments, tau, rate, latency, slices, semantics
+    stop_horizon = draw(st.sampled_from([0.5, BRAKING.motion_time(PERIOD)]))
+    return base_model, p0, segments, tau, rate, latency, slices, semantics, stop_horizon
 
 
 @pytest.mark.slow
@@ -481,11 +485,11 @@ def test_no_admissible_human_touches_the_moving_robot(case):
     """The Diagram's loop, period by period: the robot starts at rest; the step at ``now``
     reads the prediction made at the previous sensor update (``now - P``) from the sample
     delivered at the update before (``now - 2P``, measured ``latency`` earlier)."""
-    base_model, p0, segments, tau, rate, latency, slices, semantics = case
+    base_model, p0, segments, tau, rate, latency, slices, semantics, stop_horizon = case
     motion = admissible_motion(MODEL, p0, segments, base_model)
     sensor_period = 1.0 / rate
     certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD, semantics)
-    prediction = predictor(base_model, sensor_period, slices)
+    prediction = predictor(base_model, sensor_period, slices, stop_horizon)
     applied, pending, command, stopped, obstacles = 0.0, [0.0] * PENDING, 0.0, True, None
     steps_per_update = int(round(sensor_period / PERIOD))
     for step in range(int(2.0 / PERIOD)):

@@ -46,10 +46,10 @@ def test_simulation_diagram_has_every_system(scenario):
 def test_the_scenario_sweep_settings_reach_the_predictor(scenario):
     """Another sweep in the scenario is the one the Diagram predicts with: its polytopes
     differ from the default's on the same poses (the forearm's at short horizons)."""
-    finer = copy.deepcopy(scenario)
-    finer.human.sweep.sample_up_to = 150
+    other = copy.deepcopy(scenario)
+    other.human.sweep.sample_up_to = 150
     vertices = []
-    for each in (scenario, finer):
+    for each in (scenario, other):
         diagram, _ = build_diagram(each)
         context = diagram.CreateDefaultContext()
         source = diagram.GetSubsystemByName("pose_source")
