@@ -3,10 +3,10 @@
 import os
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
+from child_process import assert_survives_collection_in_another_thread
 from PIL import Image
 
 from hrc_drake.human import HumanModel
@@ -107,22 +107,15 @@ def test_the_replay_leaves_no_meshcat_for_another_thread_to_destroy(tmp_path):
     replay's Diagram held its Meshcat in reference cycles, so a collection in another
     thread (Dask's event loop) killed a whole test run. Run in a child process: an abort
     fails this test instead of the session."""
-    script = f"""
-import gc, threading
+    assert_survives_collection_in_another_thread(f"""
+import gc
 import numpy as np
 from hrc_drake.human import HumanModel
 from hrc_drake.replay import write_replay_html
-gc.disable()  # only the collection below may free the cycles
+gc.disable()  # only the collection in another thread may free the cycles
 p = np.zeros(12)
 p[[7, 11]] = np.pi
 log = {{"time": np.linspace(0.0, 1.0, 11), "q": np.zeros((11, 6)),
         "human_configurations": np.tile(p, (11, 1, 1))}}
 write_replay_html({str(tmp_path / "replay.html")!r}, log, HumanModel())
-collector = threading.Thread(target=gc.collect)
-collector.start()
-collector.join()
-print("alive")
-"""
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=300)
-    assert run.returncode == 0 and "alive" in run.stdout, run.stderr[-2000:]
+""")

@@ -1,7 +1,5 @@
-import subprocess
-import sys
-
 import numpy as np
+from child_process import assert_survives_collection_in_another_thread
 
 from hrc_drake.human import HumanModel
 from hrc_drake.human.polytope import Occupancy, OccupancySlice, Polytope
@@ -97,12 +95,12 @@ def test_a_cell_run_again_gets_the_same_meshcat_and_the_kernel_survives():
     no Meshcat is left for a collection in another thread to destroy: Drake aborts the
     process then (with a new Meshcat per run this script dies, `meshcat.cc:817`). Run in a
     child process: an abort fails this test instead of the session."""
-    script = """
-import gc, threading
+    assert_survives_collection_in_another_thread("""
+import gc
 from pydrake.geometry import MeshcatVisualizer, SceneGraph
 from pydrake.systems.framework import DiagramBuilder
 from hrc_drake.visualization import start_meshcat
-gc.disable()  # only the collection below may free the cycles
+gc.disable()  # only the collection in another thread may free the cycles
 def cell():
     meshcat = start_meshcat(port=0)
     builder = DiagramBuilder()
@@ -115,11 +113,4 @@ first = cell()
 again = cell()
 assert again is first
 del first, again
-collector = threading.Thread(target=gc.collect)
-collector.start()
-collector.join()
-print("alive")
-"""
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         timeout=300)
-    assert run.returncode == 0 and "alive" in run.stdout, run.stderr[-2000:]
+""")
