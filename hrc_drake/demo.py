@@ -8,12 +8,11 @@ stops, creeps at half speed and resumes, to show that the path never changes.
 """
 
 import argparse
-import gc
 from pathlib import Path
 
 import numpy as np
 from pydrake.common.yaml import yaml_load_file
-from pydrake.geometry import Box, Meshcat, MeshcatParams, MeshcatVisualizer, Rgba, SceneGraph
+from pydrake.geometry import Box, Meshcat, MeshcatVisualizer, Rgba, SceneGraph
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
@@ -25,6 +24,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from hrc_drake.robot.irb140 import add_irb140
 from hrc_drake.robot.path import CellLayout, load_cell_layout, load_path_config, make_path
 from hrc_drake.systems.trajectory_source import TimeScaledTrajectorySource
+from hrc_drake.visualization import start_meshcat
 
 CONTROL_PERIOD = 0.004  # the IRC5's 4 ms interpolation cycle
 # One period of the scripted speed scaling: (time s, delta), linear in between.
@@ -143,18 +143,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    meshcat = Meshcat(MeshcatParams(host=args.host, port=args.port))
+    # The process's Meshcat (`start_meshcat`): kept until exit, so no collection in another
+    # thread can destroy it under the Diagram's reference cycles (Drake aborts then).
+    meshcat = start_meshcat(args.host, args.port)
     print(f"Open the viewer at {meshcat.web_url()}", flush=True)
-    _play(meshcat, args)
-    # The Diagram holds the Meshcat in reference cycles; Drake aborts when a Meshcat is
-    # destroyed outside its own thread, so they are freed here, not by a collection that
-    # might run in another thread (hrc_drake.replay.record_replay).
-    gc.collect()
-    return 0
-
-
-def _play(meshcat: Meshcat, args: argparse.Namespace) -> None:
-    """`main`'s run, in a frame of its own (its Diagram is garbage after)."""
     delta = None if args.scripted else args.delta
     diagram, source = build_demo(meshcat, args.path, delta, args.duration)
     simulator = Simulator(diagram)
@@ -164,3 +156,4 @@ def _play(meshcat: Meshcat, args: argparse.Namespace) -> None:
     tau = source.GetOutputPort("tau").Eval(context)[0]
     cycles = source.GetOutputPort("cycles").Eval(context)[0]
     print(f"Played {args.duration:g} s: {cycles:.0f} full cycles, path parameter tau = {tau:.3f} s")
+    return 0
