@@ -60,8 +60,9 @@ class SafetyConfig:
     unchanged (``benchmarks/bench_control_step.py --slices``). Those were over Ts + the
     sensor period (0.533 s); over the braking's motion (0.445 s) the same 12 slices are
     0.037 s apart instead of 0.044 s: the suite 19.798 -> 19.836 cycles and the 40 draws
-    (seed 14, today's spec) 7.874 -> 8.052, at the same CPU; 10 slices (the old spacing)
-    give 19.817 and 7.881 for about 15 % less CPU per update. No contact while moving in any.
+    (seed 14, today's spec) 7.874 -> 8.052, at the same CPU (13 slices over either window:
+    p50 2.4-2.7 ms); 10 slices (the old spacing) give 19.817 and 7.881 for 10-12 % less CPU
+    per update (p50 2.2 ms, measured). No contact while moving in any.
     With ``rows: plane`` the scenario's ``braking`` must be the controller's measured
     response: the certificate relies on it instead of on ``stopping_time``.
     ``slow_down_time`` (s): 0 (the default) takes the largest certified delta at every
