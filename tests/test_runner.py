@@ -7,6 +7,7 @@ The loopback tests run a simulated IRC5 in this process, ``hrc-drake run`` (or i
 import argparse
 import csv
 import json
+import math
 import os
 import signal
 import socket
@@ -133,7 +134,10 @@ def test_run_realtime_stops_on_request():
 @pytest.fixture
 def controller(tmp_path):
     scenario = runner.load_deployment()
-    config = SimulatedIrc5Config(port=0, braking=scenario.braking, duration=120.0)
+    # The controller outlives a cold start: with numba's cache empty and the machine
+    # loaded, building the runner's Diagram took 140 s, and a 120 s controller had
+    # already stopped when the loop began.
+    config = SimulatedIrc5Config(port=0, braking=scenario.braking, duration=600.0)
     with SimulatedIrc5(make_path(scenario.path), config, log_path=tmp_path / "irc5.csv") as sim:
         yield sim
 
@@ -234,10 +238,12 @@ def test_an_exception_sends_zero_and_exits_with_an_error(tmp_path, controller, m
     before_fault = []
 
     class UntilRunning:
-        """Stops the real loop once the robot runs (a fresh checkout compiles its
-        kernels first, which can take longer than a fixed wait), or after 60 s."""
+        """Stops the real loop once the robot runs, or 60 s after the loop began (the
+        build and the warm-up before it are not counted: on a loaded machine they took
+        most of a fixed wait counted from the test's start)."""
 
-        deadline = time.monotonic() + 60.0
+        def __init__(self):
+            self.deadline = time.monotonic() + 60.0
 
         def is_set(self):
             command = controller.status().last_command
@@ -252,7 +258,8 @@ def test_an_exception_sends_zero_and_exits_with_an_error(tmp_path, controller, m
     monkeypatch.setattr(runner, "run_realtime", failing)
     port = free_udp_port()
     done = threading.Event()
-    beats = threading.Thread(target=send_heartbeats, args=(port, 70.0, 30.0, done), daemon=True)
+    beats = threading.Thread(target=send_heartbeats, args=(port, math.inf, 30.0, done),
+                             daemon=True)
     beats.start()
     args = argparse.Namespace(
         deployment=None, duration=0.0, output=str(tmp_path / "pc"),
