@@ -13,6 +13,7 @@ from hrc_drake.human.polytope import Polytope
 from hrc_drake.realtime import STEP_GATE, LatestSlot, StepGate, collect_garbage, pin_threads
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
+from hrc_drake.systems import run_logger
 from hrc_drake.systems.background_occupancy import BackgroundOccupancyPredictor
 from hrc_drake.systems.occupancy_predictor import OccupancyPredictor
 from hrc_drake.systems.run_logger import RunLogger
@@ -125,35 +126,106 @@ def test_max_lag_below_one_period_is_an_error():
         BackgroundOccupancyPredictor(MODEL, TS, PERIOD, max_lag=0.5 * PERIOD)
 
 
-def test_streamed_log_equals_the_kept_one(tmp_path):
+def record(logger, context, k, binding=(1, 0, 2)):
+    """One logged step ``k`` of fixed signals (``ForcedPublish``)."""
+    context.SetTime(0.1 * k)
+    occupancy = Occupancy((Polytope("forearm_left", np.eye(3), human=0),), 0.6)
+    values = {"commanded_override": [0.5], "applied_override": [0.25],
+              "min_distance": [0.7], "binding": list(binding),
+              "q": [0.1, 0.2, 0.3 * k, 0.0, 1.0, 0.0], "v": [1.0, 0, 0, 0, 0, 0],
+              "tau": [1.5 + k], "cycles": [2.0], "occupancy": occupancy,
+              "true_configurations": np.arange(12.0) + k}
+    for name, value in values.items():
+        logger.GetInputPort(name).FixValue(context, value)
+    logger.ForcedPublish(context)
+
+
+def make_logger():
     kinematics = SegmentKinematics(make_irb140_plant(), load_segments(), 0.05)
+    logger = RunLogger(kinematics, 0.004, ("worker",), ("fence",))
+    return logger, logger.CreateDefaultContext()
+
+
+def test_streamed_log_equals_the_kept_one(tmp_path):
     logs = []
     for stream in (False, True):
-        logger = RunLogger(kinematics, 0.004, ("worker",), ("fence",))
+        logger, context = make_logger()
         if stream:
             logger.stream_to(tmp_path / "log.csv")
-        context = logger.CreateDefaultContext()
-        occupancy = Occupancy((Polytope("forearm_left", np.eye(3), human=0),), 0.6)
         for k, binding in enumerate([[1, 0, 2], [3, 1, -1], [-1, -1, -1]]):
-            context.SetTime(0.1 * k)
-            values = {"commanded_override": [0.5], "applied_override": [0.25],
-                      "min_distance": [0.7], "binding": binding,
-                      "q": [0.1, 0.2, 0.3 * k, 0.0, 1.0, 0.0], "v": [1.0, 0, 0, 0, 0, 0],
-                      "tau": [1.5 + k], "cycles": [2.0], "occupancy": occupancy,
-                      "true_configurations": np.arange(12.0) + k}
-            for name, value in values.items():
-                logger.GetInputPort(name).FixValue(context, value)
-            logger.ForcedPublish(context)
+            record(logger, context, k, binding)
         logs.append(logger.log(context))
         if stream:
             assert logger.snapshots(context) == []  # nothing kept in memory
             assert logger._memory_of(context).rows == []
+            record(logger, context, 3)  # after log(): written at once
             logger.close_stream()
+            assert len(run_logger.read_log_csv(tmp_path / "log.csv")["time"]) == 4
     kept, streamed = logs
     for name in ("time", "tau", "tcp_speed", "binding_slice", "q", "human_configurations"):
         np.testing.assert_allclose(streamed[name], kept[name], rtol=1e-8)
     assert list(streamed["binding_limb"]) == list(kept["binding_limb"])
     assert streamed["human_names"] == kept["human_names"]
+
+
+def test_a_streamed_step_only_queues_its_row_while_the_disk_is_stuck(tmp_path, monkeypatch):
+    """The rows are formatted and written by the writer thread, never by the step: with
+    the writer held inside a write, the steps still return, and every row arrives, in
+    order, once it is released."""
+    released, writers = threading.Event(), []
+    real_row = run_logger._csv_row
+
+    def stuck_row(*args):
+        writers.append(threading.current_thread().name)
+        released.wait(timeout=10.0)
+        return real_row(*args)
+
+    monkeypatch.setattr(run_logger, "_csv_row", stuck_row)
+    logger, context = make_logger()
+    logger.stream_to(tmp_path / "log.csv")
+    record(logger, context, 0)
+    deadline = time.monotonic() + 5.0
+    while not writers and time.monotonic() < deadline:
+        time.sleep(0.01)
+    for k in range(1, 5):
+        record(logger, context, k)
+    assert writers == ["run log"]  # the steps returned; only the writer is stuck
+    released.set()
+    log = logger.log(context)
+    logger.close_stream()
+    np.testing.assert_allclose(log["time"], 0.1 * np.arange(5))
+
+
+def test_a_failed_log_write_stops_the_next_step(tmp_path, monkeypatch):
+    def full_disk(*args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(run_logger, "_csv_row", full_disk)
+    logger, context = make_logger()
+    logger.stream_to(tmp_path / "log.csv")
+    record(logger, context, 0)
+    logger._stream._thread.join(timeout=5.0)  # the writer met the error and ended
+    with pytest.raises(RuntimeError, match="writing the run log .* failed.*No space left"):
+        record(logger, context, 1)
+    with pytest.raises(RuntimeError, match="No space left"):
+        logger.close_stream()
+
+
+def test_a_log_that_falls_too_far_behind_stops_the_step(tmp_path, monkeypatch):
+    released = threading.Event()
+    real_row = run_logger._csv_row
+    monkeypatch.setattr(run_logger, "_csv_row",
+                        lambda *args: released.wait(10.0) and real_row(*args))
+    stream = run_logger.CsvStream(tmp_path / "log.csv", ["a"], max_backlog=3)
+    row = (np.zeros(1), "", "", np.zeros(0))
+    for _ in range(4):  # the writer takes the first and is stuck in it: three queued
+        stream.put(row)
+        time.sleep(0.05)
+    with pytest.raises(RuntimeError, match="3 rows behind the control loop"):
+        stream.put(row)
+    released.set()
+    stream.close()
+    assert len((tmp_path / "log.csv").read_text().splitlines()) == 1 + 4
 
 
 def test_the_process_gate_is_open_outside_a_runner():

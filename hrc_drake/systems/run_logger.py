@@ -5,13 +5,17 @@ Drake's ``VectorLogSink`` keeps its log (a cache entry that nothing invalidates,
 by the publish event; ``VectorLogSink`` itself cannot hold the occupancy or the names of
 what binds), and keeps the predicted occupancy every ``snapshot_period`` for the HTML
 replay; or,
-after ``stream_to(path)`` (the real-time runner), writes each row to ``log.csv`` as it
-is sampled and keeps nothing in memory, so a run of any length uses the same memory.
+after ``stream_to(path)`` (the real-time runner), streams each row to ``log.csv`` and
+keeps nothing in memory, so a run of any length uses the same memory. The step only
+queues the row; a writer thread formats and writes it between control steps
+(``CsvStream``), so no file write can stall the 20 ms loop.
 ``write_log_csv`` / ``read_log_csv`` store a log as ``log.csv``: enough to
 replay the run against the humans' true bodies without the simulation.
 """
 
 import csv
+import threading
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +26,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from hrc_drake.human.polytope import Occupancy
 from hrc_drake.human.poses import CONFIGURATION_SIZE
+from hrc_drake.realtime import STEP_GATE
 
 CONFIGURATION_FIELDS = (
     "x",
@@ -43,6 +48,85 @@ SCALAR_COLUMNS = (
     "cycle",
     "binding_slice",
 )
+
+
+class CsvStream:
+    """``log.csv`` written by its own thread: :meth:`put` (the control step) only queues.
+
+    A streamed run once stalled 15 ms in ``csv.writer.writerow`` inside the step (a
+    traced loopback run): formatting a row costs 30 us at the median and its write can
+    wait on the disk. The writer thread formats and writes the queued rows after each
+    control step (``hrc_drake.realtime.STEP_GATE``; outside a runner it looks every
+    ``poll`` s). Nothing is dropped: a write that fails, or a queue of more than
+    ``max_backlog`` rows (the disk has stalled), makes the next :meth:`put` raise, which
+    stops a runner's robot; :meth:`finish` writes what is left. Call :meth:`put` and
+    :meth:`finish` from one thread.
+    """
+
+    def __init__(self, path: Path, header: Sequence[str], poll: float = 0.05,
+                 max_backlog: int = 100_000):
+        self.path = Path(path)
+        self._file = self.path.open("w", newline="")
+        self._writer = csv.writer(self._file)
+        self._writer.writerow(header)
+        self._rows = deque()
+        self._poll, self._max_backlog = poll, max_backlog
+        self._error: BaseException | None = None
+        self._stopped = threading.Event()
+        self._thread = threading.Thread(target=self._work, name="run log", daemon=True)
+        self._thread.start()
+
+    def put(self, row) -> None:
+        """Queue ``row`` (``_csv_row``'s arguments; not changed afterwards); once
+        finished, write it at once."""
+        self._raise_failure()
+        if self._stopped.is_set():
+            self._writer.writerow(_csv_row(*row))
+            return
+        if len(self._rows) >= self._max_backlog:
+            raise RuntimeError(f"the run log {self.path} is {len(self._rows)} rows behind the "
+                               "control loop: its disk does not keep up")
+        self._rows.append(row)
+
+    def finish(self) -> None:
+        """Stop the thread, write every queued row and flush (idempotent)."""
+        self._stopped.set()
+        STEP_GATE.wake_all()
+        self._thread.join(timeout=10.0)
+        if self._thread.is_alive():
+            raise RuntimeError(f"the run log's writer is stuck writing {self.path}")
+        self._raise_failure()
+        self._write_queued()
+        self._file.flush()
+
+    def close(self) -> None:
+        """:meth:`finish`, then close the file (also when finishing fails)."""
+        try:
+            self.finish()
+        finally:
+            self._file.close()
+
+    def _raise_failure(self) -> None:
+        if self._error is not None:
+            raise RuntimeError(f"writing the run log {self.path} failed: "
+                               f"{self._error!r}") from self._error
+
+    def _write_queued(self) -> None:
+        while self._rows:
+            self._writer.writerow(_csv_row(*self._rows.popleft()))
+
+    def _work(self) -> None:
+        STEP_GATE.hold_off_steps()
+        try:
+            while not self._stopped.is_set():
+                seen = STEP_GATE.steps_ended
+                if not self._rows:
+                    STEP_GATE.wait_step_end(self._poll, seen)  # the step does not wake us
+                    continue
+                STEP_GATE.wait_idle()
+                self._write_queued()
+        except BaseException as error:  # noqa: BLE001 - handed to the step by put()
+            self._error = error
 
 
 @dataclass
@@ -126,21 +210,18 @@ class RunLogger(LeafSystem):
             {self.nothing_ticket()})
 
     def stream_to(self, path: Path) -> Path:
-        """From now on write each row to ``path`` (a ``log.csv``, header first) instead of
-        keeping it in the Context; no snapshots are kept. :meth:`log` reads the file back."""
+        """From now on stream each row to ``path`` (a ``log.csv``, header first,
+        :class:`CsvStream`) instead of keeping it in the Context; no snapshots are kept.
+        :meth:`log` reads the file back."""
         self.close_stream()
-        self._stream_path = Path(path)
-        self._stream = self._stream_path.open("w", newline="")
-        self._writer = csv.writer(self._stream)
-        self._writer.writerow(_header(self.human_names, self._dof))
-        return self._stream_path
+        self._stream = CsvStream(path, _header(self.human_names, self._dof))
+        return self._stream.path
 
     def close_stream(self) -> None:
-        """Flush and close the streamed log (idempotent)."""
-        stream = getattr(self, "_stream", None)
+        """Write what is queued and close the streamed log (idempotent)."""
+        stream, self._stream = getattr(self, "_stream", None), None
         if stream is not None:
             stream.close()
-            self._stream = self._writer = None
 
     def _memory_of(self, context) -> "_Memory":
         return self._memory.get_mutable_cache_entry_value(context).GetMutableValueOrThrow()
@@ -180,9 +261,8 @@ class RunLogger(LeafSystem):
             self.kinematics.names[segment] if 0 <= segment < len(self.kinematics.names) else ""
         )
         limb_name = self._polytope_name(occupancy, polytope)
-        if getattr(self, "_writer", None) is not None:
-            self._writer.writerow(_csv_row(row, segment_name, limb_name,
-                                           np.concatenate((q, humans))))
+        if getattr(self, "_stream", None) is not None:
+            self._stream.put((row, segment_name, limb_name, np.concatenate((q, humans))))
             return
         memory = self._memory_of(context)
         memory.rows.append(row)
@@ -215,9 +295,9 @@ class RunLogger(LeafSystem):
         (n, 6), ``human_configurations`` (n, k, 12), ``binding_segment`` and
         ``binding_limb`` (n,) strings; when streamed, read back from the file
         (:meth:`stream_to`)."""
-        if getattr(self, "_writer", None) is not None:
-            self._stream.flush()
-            log = read_log_csv(self._stream_path)
+        if getattr(self, "_stream", None) is not None:
+            self._stream.finish()
+            log = read_log_csv(self._stream.path)
             log["human_names"] = self.human_names
             return log
         memory = self._memory_of(self.GetMyContextFromRoot(root_context))
