@@ -1,5 +1,5 @@
 # Campaign 'case_study', draw 95 (seed 14) under occupancy: clearance among the worst.
-# Its row: progress 0.2645 cycles, min clearance moving 0.4066 m, at rest 0.0872 m, stopped 4.936 s.
+# Its row: progress 0.2671 cycles, min clearance moving 0.4197 m, at rest 0.0871 m, stopped 4.932 s.
 # Replay: hrc-drake simulate occupancy_clearance_1_draw0095.yaml
 based_on: ''
 name: case_study_draw0095_occupancy
@@ -76,6 +76,17 @@ human:
     enabled: false
     acceleration_limit: 12.0
     speed_limit: 2.07
+  sweep:
+    max_arc: 1.0471975511965976
+    arc_tolerance: 0.01
+    sample_up_to: 600
+    pruning_normals: 42
+    fit_pruning: true
+    arm_cores: false
+    heading_max_arc: 0.2617993877991494
+    elevations: [-50.0, -15.0, 15.0, 50.0]
+    turn_cell: 0.7853981633974483
+    fit_above: .inf
 sensor:
   rate: 22.02
   latency: 0.028

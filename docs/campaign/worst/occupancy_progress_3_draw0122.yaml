@@ -76,6 +76,17 @@ human:
     enabled: false
     acceleration_limit: 12.0
     speed_limit: 2.07
+  sweep:
+    max_arc: 1.0471975511965976
+    arc_tolerance: 0.01
+    sample_up_to: 600
+    pruning_normals: 42
+    fit_pruning: true
+    arm_cores: false
+    heading_max_arc: 0.2617993877991494
+    elevations: [-50.0, -15.0, 15.0, 50.0]
+    turn_cell: 0.7853981633974483
+    fit_above: .inf
 sensor:
   rate: 23.37
   latency: 0.079

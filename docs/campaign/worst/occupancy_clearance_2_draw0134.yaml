@@ -1,6 +1,6 @@
 # Campaign 'case_study', draw 134 (seed 14) under occupancy: clearance among the worst.
-# Its row: progress 0.2952 cycles, min clearance moving 0.4316 m, at rest 0.4307 m, stopped 1.548 s.
-# Replay: hrc-drake simulate occupancy_clearance_3_draw0134.yaml
+# Its row: progress 0.3141 cycles, min clearance moving 0.4316 m, at rest 0.4298 m, stopped 1.448 s.
+# Replay: hrc-drake simulate occupancy_clearance_2_draw0134.yaml
 based_on: ''
 name: case_study_draw0134_occupancy
 robot:
@@ -76,6 +76,17 @@ human:
     enabled: false
     acceleration_limit: 12.0
     speed_limit: 2.07
+  sweep:
+    max_arc: 1.0471975511965976
+    arc_tolerance: 0.01
+    sample_up_to: 600
+    pruning_normals: 42
+    fit_pruning: true
+    arm_cores: false
+    heading_max_arc: 0.2617993877991494
+    elevations: [-50.0, -15.0, 15.0, 50.0]
+    turn_cell: 0.7853981633974483
+    fit_above: .inf
 sensor:
   rate: 20.85
   latency: 0.039
