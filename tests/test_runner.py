@@ -158,8 +158,10 @@ def start_runner(tmp_path, controller, duration, skeleton_port):
         command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
         env=dict(os.environ, PYTHONUNBUFFERED="1"),
     )
-    for line in process.stdout:  # wait until it listens for skeletons
-        if line.startswith("skeleton input:"):
+    # Wait until it listens for skeletons and has loaded its kernels: the loop starts
+    # then (on an empty numba cache the warm-up took 10 s, under load).
+    for line in process.stdout:
+        if line.startswith("warm-up"):
             return process
     process.wait(timeout=10)
     raise AssertionError("hrc-drake run did not start")
