@@ -182,7 +182,7 @@ def warm_frames(model, worker: np.ndarray) -> list[dict]:
 def warm_up(handles: StationHandles) -> float:
     """Run the compiled kernels of the run once, before its first real-time step; seconds.
 
-    numba compiles a kernel at its first call (about 30 s in all on a fresh checkout) or
+    numba compiles a kernel at its first call (about 85 s in all on a fresh checkout) or
     loads it from its cache: in the real-time loop that would be spent in the first
     control steps and in the perception threads (poses timing out, the override 0). So a
     representative worker (``warm_worker``) goes through what a frame goes through: the
