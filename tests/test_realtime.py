@@ -212,15 +212,21 @@ def test_a_failed_log_write_stops_the_next_step(tmp_path, monkeypatch):
 
 
 def test_a_log_that_falls_too_far_behind_stops_the_step(tmp_path, monkeypatch):
-    released = threading.Event()
+    stuck, released = threading.Event(), threading.Event()
     real_row = run_logger._csv_row
-    monkeypatch.setattr(run_logger, "_csv_row",
-                        lambda *args: released.wait(10.0) and real_row(*args))
+
+    def stuck_row(*args):
+        stuck.set()
+        released.wait(10.0)
+        return real_row(*args)
+
+    monkeypatch.setattr(run_logger, "_csv_row", stuck_row)
     stream = run_logger.CsvStream(tmp_path / "log.csv", ["a"], max_backlog=3)
     row = (np.zeros(1), "", "", np.zeros(0))
-    for _ in range(4):  # the writer takes the first and is stuck in it: three queued
+    stream.put(row)
+    assert stuck.wait(5.0)  # the writer took the first row and is stuck in it
+    for _ in range(3):
         stream.put(row)
-        time.sleep(0.05)
     with pytest.raises(RuntimeError, match="3 rows behind the control loop"):
         stream.put(row)
     released.set()
