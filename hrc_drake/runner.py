@@ -245,6 +245,9 @@ def run_deployment(scenario: Scenario, stop: StopRequest, announce=print,
     hardware = make_hardware(scenario)
     switch_interval = sys.getswitchinterval()
     try:
+        # Measured on the 2-core VM with an empty numba cache: 118-140 s under load.
+        announce("building the cell (a first run compiles the numba kernels: 1-2 min)",
+                 flush=True)
         diagram, handles = build_diagram(scenario, hardware=hardware)
         if log_path is not None:
             Path(log_path).parent.mkdir(parents=True, exist_ok=True)
