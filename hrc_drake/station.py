@@ -121,14 +121,12 @@ class StationHandles:
 
 def stop_horizon(scenario: Scenario) -> float:
     """How long (s) after a control step the occupancy's slices must reach, the predictor's
-    stopping time. With plane rows, the longest the certified motion can last
-    (`BrakingConfig.motion_time`: the certificate asks for rest by the last slice, so a
-    shorter horizon would only stop the robot, never let it move unsafely); slices beyond
-    it would constrain a robot already at rest, each one more to predict at every update.
-    With the paper's rows, ``safety.stopping_time``: its rows hold the speed for that long."""
+    stopping time: the occupancy law's own (`SafetyConfig.stop_horizon`, which its
+    `SpeedScaling` checks; a shorter horizon would only stop the robot, and slices beyond
+    it would constrain a robot already at rest), else ``safety.stopping_time``."""
     safety = scenario.safety
-    if safety.law == "occupancy" and safety.rows == "plane":
-        return scenario.braking.motion_time(scenario.control_period)
+    if safety.law == "occupancy":
+        return safety.stop_horizon(scenario.braking, scenario.control_period)
     return safety.stopping_time
 
 

@@ -95,6 +95,13 @@ class SafetyConfig:
     ssm: SsmConfig = field(default_factory=SsmConfig)
     zone: ZoneConfig = field(default_factory=ZoneConfig)
 
+    def stop_horizon(self, braking, period: float) -> float:
+        """How long (s) after a control step at ``period`` the robot may still move, which
+        the occupancy must cover: with plane rows the longest certified motion under
+        ``braking`` (`BrakingConfig.motion_time`; the certificate asks for rest by the last
+        slice), with the paper's rows ``stopping_time`` (they hold the speed that long)."""
+        return braking.motion_time(period) if self.rows == "plane" else self.stopping_time
+
     def validate(self, prefix: str = "safety") -> None:
         if not np.isfinite(self.stopping_time) or self.stopping_time <= 0.0:
             raise ValueError(f"{prefix}.stopping_time must be > 0, got {self.stopping_time!r}")

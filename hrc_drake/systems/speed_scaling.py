@@ -103,15 +103,14 @@ class SpeedScaling(LeafSystem):
                 raise ValueError(f"static_obstacles[{i}] has non-finite vertices")
         self._plane = config.rows == "plane"
         pending = 0
-        #: The shortest occupancy horizon that covers the stop: Ts for the paper's rows,
-        #: the braking's motion for plane rows (`BrakingConfig.motion_time`).
+        #: The shortest occupancy horizon that covers the stop (`SafetyConfig.stop_horizon`).
         self._horizon = config.stopping_time
         if self._plane:
             if path is None or braking is None:
                 raise ValueError("SpeedScaling with rows 'plane' needs the path and the braking")
             braking.check_within(config.stopping_time, "braking")
             pending = braking.delay_steps(self._period)
-            self._horizon = braking.motion_time(self._period)
+            self._horizon = config.stop_horizon(braking, self._period)
             longest = max(braking.stop_time, config.slow_down_time)
             reach = (pending + 3 + np.ceil(longest / self._period)) * self._period
             table = PathSweepTable(segment_kinematics, path,
