@@ -211,7 +211,7 @@ def test_a_person_standing_or_walking_away_is_predicted_tighter_at_short_horizon
     horizons = [0.1, 0.3, 0.6]
     today = _forward_reach(p, horizons, None)
     standing = _forward_reach(p, horizons, BaseMotion((0.0, 0.0), 0.0))
-    assert today[0] - standing[0] > 0.09  # 0.1 s: 0.06 m instead of 0.16 m of walk
+    assert today[0] - standing[0] > 0.09  # 0.1 s: 0.06 m instead of 0.21 m of walk
     assert np.all(standing <= today + 1e-9)
     p[2] = np.pi  # facing and walking away from +x
     turned = _forward_reach(p, horizons, None)
@@ -223,7 +223,7 @@ def test_a_person_standing_or_walking_away_is_predicted_tighter_at_short_horizon
     disk_away = _forward_reach(p, horizons, BaseMotion((-1.2, 0.0), 0.3), "omnidirectional")
     assert np.all(disk - disk_away >= np.array([0.15, 0.2, 0.05]))
     walking = _forward_reach(np.where(np.arange(12) == 2, 0.0, p), horizons,
-                             BaseMotion((1.6, 0.0), 0.0))
+                             BaseMotion((MODEL.limits.v_max, 0.0), 0.0))
     assert np.allclose(walking, today)  # walking at full speed towards it: no gain
 
 

@@ -147,7 +147,27 @@ def test_default_rates_imply_iso_13855_hand_speed():
     q[4] += MODEL.limits.alpha_rate_max[0] * dt
     speed = np.linalg.norm(MODEL.keypoints(q)["hand_right"] - MODEL.keypoints(p)["hand_right"]) / dt
     assert speed >= 2.0
-    assert MODEL.limits.v_max >= 1.6
+
+
+def test_default_rates_reach_the_real_motion_maxima():
+    """No default rate is below what real people were measured to do (beyond-the-paper.md
+    item 6): the pelvis at 2.07 m/s, the wrist at 6.2 m/s (here: the fastest the model's
+    wrist can move with every joint at its rate and the base walking, arms hanging)."""
+    assert MODEL.limits.v_max >= 2.07
+    p = neutral()
+    rates = MODEL.limits.rates()
+    h = 1e-7
+    jacobian = np.empty((3, 12))
+    for i in range(12):
+        q = p.copy()
+        q[i] += h
+        jacobian[:, i] = (MODEL.keypoints(q)["wrist_right"] - MODEL.keypoints(p)["wrist_right"]) / h
+    directions = np.random.default_rng(0).normal(size=(4000, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    # The base walks at most v_max in any horizontal direction (a disk, not a box).
+    walk = MODEL.limits.v_max * np.hypot(directions[:, 0], directions[:, 1])
+    speed = walk + np.abs(directions @ jacobian[:, 2:]) @ rates[2:]
+    assert speed.max() >= 6.2
 
 
 def test_limits_exactly_as_printed():

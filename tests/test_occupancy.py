@@ -380,10 +380,12 @@ def test_slices_of_several_humans_with_their_own_ages():
 def test_short_horizon_reach_of_a_standing_worker():
     """Issue 12: at 0.1 s the forearm of a worker with arms hanging reached 1.06 m from the
     pelvis; the farthest reachable poses (searched by the tightness benchmark's reference)
-    reach 0.92 m, the polytope now 0.97 m."""
+    reach 0.92 m, the polytope now 0.97 m. The issue's figure is of the model it had, walking
+    at 1.6 m/s (the default is now 2.07 m/s: 0.05 m more at 0.1 s)."""
     p = neutral()
-    pelvis = np.array([0.0, 0.0, MODEL.dimensions.hip_height])
-    forearm = predict_occupancy(MODEL, p, 0.1)[4]
+    model = HumanModel(limits=HumanLimits(v_max=1.6))
+    pelvis = np.array([0.0, 0.0, model.dimensions.hip_height])
+    forearm = predict_occupancy(model, p, 0.1)[4]
     assert forearm.limb == "forearm_right"
     assert np.linalg.norm(forearm.vertices - pelvis, axis=1).max() < 1.0
 

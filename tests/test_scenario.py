@@ -104,7 +104,7 @@ STANDING = [0.0, 0.0, 0.0, 0.0, 0, 0, 0, 170, 0, 0, 0, 170]
 
 def test_script_faster_than_the_model_is_refused(case_study):
     fast = list(STANDING)
-    fast[0] = 2.0  # 2 m in 1 s: above v_max = 1.6 m/s
+    fast[0] = 2.5  # 2.5 m in 1 s: above v_max = 2.07 m/s
     scenario = _with_waypoints(case_study, (0.0, STANDING), (1.0, fast))
     with pytest.raises(ValueError, match="v_max"):
         scenario.validate()

@@ -76,7 +76,7 @@ def test_the_plan_only_lowers_the_certified_command_and_follows_its_descent(case
 
 def closed_loop(slow_down: float, speed: float = 1.2, steps: int = 1000) -> np.ndarray:
     """The commands while a box walks at ``speed`` towards the tool's path, starting 4 m
-    away, and the slices grow at 1.6 m/s (the model's walking speed); the controller of
+    away, and the slices grow at 1.6 m/s; the controller of
     the braking model."""
     certifier = MotionCertifier(TABLE, KINEMATICS.clearance, BRAKING, PERIOD,
                                 slow_down_time=slow_down)

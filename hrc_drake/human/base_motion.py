@@ -17,7 +17,7 @@ Limits (beyond-the-paper.md, item 6, frame differences over 0.1 s of public clip
 pelvis ground speed at most 2.07 m/s (a playground clip with running), horizontal
 pelvis acceleration at most 12 m/s^2, from standstill at most 0.78 m in 0.6 s. The
 defaults are those maxima; the bound uses the larger of ``speed_limit`` and the
-model's ``v_max`` (1.6 m/s, ISO 13855, is below real people's 2.07 m/s), and a
+model's ``v_max`` (also 2.07 m/s by default), and a
 configured limit below the measured maxima is an error: a lower limit is a safety
 defect, not a tuning choice. At 12 m/s^2 and 2.07 m/s a person standing still
 (e_v = 0) can be 1.06 m away after 0.6 s (>= 0.78 m measured), 0.43 m after 0.3 s.

@@ -199,8 +199,14 @@ class HumanLimits:
 
     Defaults and their sources:
 
-    - ``v_max = 1.6`` m/s: walking speed of ISO 13855 (K = 1600 mm/s) and the
-      human speed ISO/TS 15066 assumes when it is not monitored.
+    - ``v_max = 2.07`` m/s: the largest pelvis ground speed measured on public
+      motion clips (frame differences over 0.1 s; a playground clip with running;
+      beyond-the-paper.md item 6, where the p99 is 1.4-1.9 m/s). ISO 13855's
+      walking speed (K = 1600 mm/s), which ISO/TS 15066 assumes when the speed is
+      not monitored, is below what real people reach, so it is no upper bound:
+      a model limit below the measured maximum is a safety defect. The baselines
+      (``hrc_drake.safety.ssm``, ``zone``) keep the standards' 1.6 m/s, as an
+      integrator configures them.
     - ``omega_max = 4.0`` rad/s (229 deg/s): heading rate; a brisk turn on the
       spot by 180 deg takes about 0.8 s. No standard gives a figure; raise it
       for a livelier site.
@@ -217,7 +223,7 @@ class HumanLimits:
     printed); module docstring.
     """
 
-    v_max: float = 1.6
+    v_max: float = 2.07
     omega_max: float = 4.0
     rho_rate_max: float = 2.5
     alpha_rate_max: list[float] = field(default_factory=lambda: [3.5, 3.5, 3.5, 4.0])

@@ -3,7 +3,7 @@
 # Run it with `hrc-drake campaign models/campaigns/case_study.yaml` (hrc_drake.campaign).
 #
 # Every range is [low, high], drawn uniformly; each draw from (seed, draw index) alone.
-# Rates are fractions of the base scenario's human rate limits (human.limits: v_max 1.6 m/s,
+# Rates are fractions of the base scenario's human rate limits (human.limits: v_max 2.07 m/s,
 # omega_max 4 rad/s, rho 2.5 rad/s, arms 3.5-4 rad/s), so a draw within the limits is an
 # admissible motion of the model the cell is configured with.
 name: case_study
