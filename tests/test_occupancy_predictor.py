@@ -121,17 +121,26 @@ def test_bad_construction_raises():
 
 def test_construction_loads_the_compiled_sweep():
     """A fresh process: after building the system the sweep's kernels are compiled, so the
-    first update of a real-time run does not stall (~0.3 s) on loading them."""
+    first update of a real-time run does not stall (~0.3 s) on loading them; and a
+    read-only configuration (a row of the frozen measured poses) needs no other compile
+    (it did: a second whole sweep, tens of seconds on a cold cache)."""
     import subprocess
     import sys
 
     script = (
+        "import numpy as np\n"
         "from hrc_drake.human import HumanModel\n"
         "from hrc_drake.human import sweep\n"
+        "from hrc_drake.human.occupancy import predict_occupancy_slices\n"
         "from hrc_drake.systems.occupancy_predictor import OccupancyPredictor\n"
         "assert not sweep.predict_slices.signatures\n"
         "OccupancyPredictor(HumanModel(), stopping_time=0.5, period=0.02)\n"
-        "assert sweep.predict_slices.signatures\n"
+        "assert len(sweep.predict_slices.signatures) == 1\n"
+        "p = np.zeros(12)\n"
+        "p[[7, 11]] = np.pi\n"
+        "p.flags.writeable = False\n"
+        "predict_occupancy_slices(HumanModel(), p, [0.1, 0.2])\n"
+        "assert len(sweep.predict_slices.signatures) == 1, sweep.predict_slices.signatures\n"
     )
     subprocess.run([sys.executable, "-c", script], check=True, timeout=600)
 

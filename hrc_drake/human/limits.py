@@ -259,8 +259,12 @@ class HumanLimits:
 
 
 def check_configuration(p) -> np.ndarray:
-    """``p`` as a float (12,) array; a clear ValueError for a wrong shape or NaN."""
-    array = np.asarray(p, dtype=float)
+    """``p`` as a float (12,) array of its own; a clear ValueError for a wrong shape or NaN.
+
+    Always a writable copy: numba compiles a kernel once per argument type, and a
+    read-only ``p`` (a row of a frozen ``HumanConfigurations``) is another type, which
+    made every cold process compile the whole occupancy sweep twice."""
+    array = np.array(p, dtype=float)
     if array.shape != (CONFIGURATION_SIZE,):
         raise ValueError(
             f"human configuration p must have shape ({CONFIGURATION_SIZE},), got {array.shape}"
