@@ -1,5 +1,5 @@
 # Campaign 'case_study', draw 63 (seed 14) under ssm: clearance among the worst.
-# Its row: progress 0.2219 cycles, min clearance moving 0.5556 m, at rest 0.0756 m, stopped 5.824 s.
+# Its row: progress 0.2145 cycles, min clearance moving 0.3377 m, at rest 0.0776 m, stopped 5.884 s.
 # Replay: hrc-drake simulate ssm_clearance_3_draw0063.yaml
 based_on: ''
 name: case_study_draw0063_ssm
@@ -66,7 +66,7 @@ human:
     stride_half_length: 0.4
     stance_half_width: 0.25
   limits:
-    v_max: 1.6
+    v_max: 2.07
     omega_max: 4.0
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
@@ -100,17 +100,17 @@ humans:
     p: [2.8735, 0.2122, -101.837, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
   - time: 1.537
     p: [2.8735, 0.2122, -171.924, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
-  - time: 2.503
+  - time: 2.284
     p: [1.113, -0.0376, -171.924, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
-  - time: 2.767
+  - time: 2.548
     p: [1.113, -0.0376, -93.535, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
-  - time: 3.388
+  - time: 3.169
     p: [1.113, -0.0376, -93.535, 2.725, 33.223, -6.785, -65.87, 174.163, -26.05, 135.09,
       14.743, 77.546]
-  - time: 3.523
+  - time: 3.304
     p: [1.113, -0.0376, -93.535, 2.725, 33.223, -6.785, -65.87, 174.163, -26.05, 135.09,
       14.743, 77.546]
-  - time: 4.102
+  - time: 3.883
     p: [1.113, -0.0376, -93.535, 0.0, 0.0, 0.0, 0.0, 170.0, 0.0, 0.0, 0.0, 170.0]
   beyond_limits: true
 static_obstacles:
