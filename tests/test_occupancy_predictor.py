@@ -122,8 +122,8 @@ def test_bad_construction_raises():
 def test_construction_loads_the_compiled_sweep():
     """A fresh process: after building the system the sweep's kernels are compiled, so the
     first update of a real-time run does not stall (~0.3 s) on loading them; and a
-    read-only configuration (a row of the frozen measured poses) needs no other compile
-    (it did: a second whole sweep, tens of seconds on a cold cache)."""
+    read-only configuration (a row of the frozen measured poses) needs no other version
+    (it did: loading it stalled the first live prediction by 73-90 ms)."""
     import subprocess
     import sys
 

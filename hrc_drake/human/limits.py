@@ -262,8 +262,9 @@ def check_configuration(p) -> np.ndarray:
     """``p`` as a float (12,) array of its own; a clear ValueError for a wrong shape or NaN.
 
     Always a writable copy: numba compiles a kernel once per argument type, and a
-    read-only ``p`` (a row of a frozen ``HumanConfigurations``) is another type, which
-    made every cold process compile the whole occupancy sweep twice."""
+    read-only ``p`` (a row of a frozen ``HumanConfigurations``) is another type, so the
+    first live prediction after the predictor's warm-up (which passes a writable one)
+    loaded another version of the sweep: a 73-90 ms stall with a warm cache."""
     array = np.array(p, dtype=float)
     if array.shape != (CONFIGURATION_SIZE,):
         raise ValueError(
