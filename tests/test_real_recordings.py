@@ -234,3 +234,28 @@ def test_a_calibrated_body_is_re_estimated_once_a_window_after_its_history_fills
     assert [count for count in tries if count >= 40] == [48, 60, 72, 84, 96, 108]
     assert BodyCalibration(max_frames=3).add(recording.frames[0]).add(
         recording.frames[1]).add(recording.frames[2]).add(recording.frames[3]).frames_added == 4
+
+
+@pytest.mark.parametrize("name", CLIPS)
+def test_the_default_rates_are_not_below_the_clips_own(name):
+    """The heading and trunk rates of the default limits are at least what the recorded people
+    did, over 0.1 s (as beyond-the-paper.md item 6 measures): the model turns the hips with
+    its heading, so the pelvis's yaw (the line between the hips) is the heading's rate; the
+    trunk's lean is the angle of pelvis-to-neck from the vertical."""
+    recording = real_recording(name)
+    limits = HumanModel().limits
+    step = round(0.1 / recording.frame_time)
+    frames = recording.frames
+
+    def rate(angle):
+        return np.max(np.abs(angle[step:] - angle[:-step])) / (step * recording.frame_time)
+
+    across = np.array([f["hip_left"] - f["hip_right"] for f in frames])
+    heading = np.unwrap(np.arctan2(across[:, 0], -across[:, 1]))
+    assert rate(heading) <= limits.omega_max
+    pelvis = np.array([(f["hip_left"] + f["hip_right"]) / 2.0 for f in frames])
+    up = np.array([f["neck"] for f in frames]) - pelvis
+    lean = np.arctan2(np.hypot(up[:, 0], up[:, 1]), up[:, 2])
+    assert rate(lean) <= limits.rho_rate_max
+    if name == "turn":  # the fastest turn shipped: 5.38 rad/s, above the old 4.0
+        assert rate(heading) > 4.0

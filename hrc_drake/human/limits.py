@@ -207,9 +207,12 @@ class HumanLimits:
       a model limit below the measured maximum is a safety defect. The baselines
       (``hrc_drake.safety.ssm``, ``zone``) keep the standards' 1.6 m/s, as an
       integrator configures them.
-    - ``omega_max = 4.0`` rad/s (229 deg/s): heading rate; a brisk turn on the
-      spot by 180 deg takes about 0.8 s. No standard gives a figure; raise it
-      for a livelier site.
+    - ``omega_max = 5.4`` rad/s (309 deg/s): heading rate. No standard gives a
+      figure. The fastest measured on real people here: the pelvis of the shipped
+      CMU walking turn (``cmu_16_30_turn.bvh``, 90 deg in about 0.4 s) turned at
+      5.38 rad/s over 0.1 s (5.53 frame to frame, 4.88 over 0.2 s; its shoulders
+      4.12), and the model turns the hips with the heading, so it may not be
+      slower. One clip is a floor, not a bound: raise it for a livelier site.
     - ``rho_rate_max = 2.5`` rad/s (143 deg/s): fast trunk flexion.
     - ``alpha_rate_max = [3.5, 3.5, 3.5, 4.0]`` rad/s for a1..a4 (both arms).
       Check against ISO 13855's hand speed of 2.0 m/s: a1 or a2 alone, with the
@@ -224,7 +227,7 @@ class HumanLimits:
     """
 
     v_max: float = 2.07
-    omega_max: float = 4.0
+    omega_max: float = 5.4
     rho_rate_max: float = 2.5
     alpha_rate_max: list[float] = field(default_factory=lambda: [3.5, 3.5, 3.5, 4.0])
     arm_limits: str = "recorded"

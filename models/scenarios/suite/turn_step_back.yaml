@@ -53,7 +53,7 @@ human:
   base_model: omnidirectional
   limits:
     v_max: 2.07
-    omega_max: 4.0
+    omega_max: 5.4
     rho_rate_max: 2.5
     alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
 
