@@ -1,7 +1,7 @@
 # The case study with a planned slow-down (README, "Planned slow-down"): every slow-down is
 # also planned as a descent to rest over 0.6 s, so an approaching worker sees the robot
-# yield for 1.4-1.6 s before it stops (0.78-0.85 s without), for 3 % of the cycle (measured with
-# the heading rate at 4 rad/s; at 0.5 s it is 1.16-1.36 s for 2 % of this cycle, 5 % of the suite).
+# yield for 1.43 and 1.66 s before it stops (0.78 and 0.82 s without), for 3.5 % of this cycle
+# (4.37 against 4.53 cycles; on the whole suite 0.5 s already costs 5 %).
 # Run it with `hrc-drake simulate models/scenarios/case_study_slow_down.yaml`.
 based_on: case_study.yaml
 name: case_study_slow_down
