@@ -172,38 +172,47 @@ the capture itself (CMU states no accuracy), as in benchmarks/bench_motion.py.""
 SLICE_HORIZONS = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
 
 
+@pytest.mark.parametrize("motion_aware", [False, True])
 @pytest.mark.parametrize("name", CLIPS)
-def test_the_motion_aware_prediction_contains_the_clips_at_every_slice(name):
-    """The base velocity from the same stream (the live source's estimate) caps the walk;
-    every recorded upper-body keypoint of the next 0.1-0.6 s stays in the slice of that
-    horizon, and the estimate's error against the clip's own pelvis velocity stays within
-    its bound."""
+def test_the_prediction_contains_the_clips_at_every_slice_from_every_frame(name, motion_aware):
+    """Every recorded upper-body keypoint of the next 0.1-0.6 s stays in the slice of that
+    horizon, from every frame whose slice still lies within the clip: the short slices are
+    checked to the clip's end too, where the reach clip's arms drop fastest.
+    With ``motion_aware`` the base velocity from the same stream (the live source's
+    estimate) caps the walk, and the estimate's error against the clip's own pelvis
+    velocity stays within its bound."""
     recording = real_recording(name)
     _, poses = _run_live(recording, LivePoseConfig(calibration_frames=10,
                                                    pelvis_error=MOCAP_PELVIS_ERROR))
     dt = recording.frame_time
     steps = np.rint(SLICE_HORIZONS / dt).astype(int)
+    frames = len(recording.frames)
     pelvis = np.array([frame["pelvis"][:2] for frame in recording.frames])
-    cache, worst, measured = ModelCache(HumanModel()), np.inf, 0
-    for k in range(1, len(recording.frames) - steps[-1]):
+    cache, worst, checked = ModelCache(HumanModel()), np.inf, set()
+    for k in range(1, frames - steps[0]):
         pose = poses[k]
-        error = pose.base_velocity_errors[0]
-        assert np.isfinite(error) and error < 0.4  # 2 frames: 0.32 m/s at 12 m/s^2
-        reference = (pelvis[k + 1] - pelvis[k - 1]) / (2.0 * dt)
-        assert np.linalg.norm(reference - pose.base_velocities[0]) <= error
-        measured += 1
+        motion = None
+        if motion_aware:
+            error = pose.base_velocity_errors[0]
+            assert np.isfinite(error) and error < 0.4  # 2 frames: 0.32 m/s at 12 m/s^2
+            reference = (pelvis[k + 1] - pelvis[k - 1]) / (2.0 * dt)
+            assert np.linalg.norm(reference - pose.base_velocities[0]) <= error
+            motion = BaseMotion(tuple(pose.base_velocities[0]), float(error))
         model = cache.model(pose.bodies[0], pose.margins[0])
-        slices = predict_occupancy_slices(
-            model, pose.configurations[0], SLICE_HORIZONS,
-            motion=BaseMotion(tuple(pose.base_velocities[0]), float(error)))
+        slices = predict_occupancy_slices(model, pose.configurations[0], SLICE_HORIZONS,
+                                          motion=motion)
         for polytopes, last in zip(slices, steps, strict=True):
+            if k + last >= frames:
+                continue  # this slice's horizon runs past the clip
             points = np.array([point for frame in recording.frames[k : k + last + 1]
                                for n, point in frame.items() if n not in IGNORED_KEYPOINTS])
             planes = [ConvexHull(polytope.vertices).equations for polytope in polytopes]
             inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1)
                              for eq in planes], axis=0)
             worst = min(worst, float(inside.min()))
-    assert measured > 10
+            checked.add((k, last))
+    assert (frames - 1 - steps[0], steps[0]) in checked  # the shortest slice, at the end
+    assert len(checked) > 10 * SLICE_HORIZONS.size
     assert worst > 0.0
 
 
