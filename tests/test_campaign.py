@@ -103,6 +103,8 @@ def test_a_draw_is_a_function_of_seed_and_index_alone(base):
 
 def test_draws_are_valid_scenarios_within_the_limits_unless_marked_beyond(base):
     spec = small_spec(draws=40, duration=8.0, beyond_limits=0.3)
+    spec.clips.probability = 0.3  # every group among 40 draws, whatever the limits draw
+    spec.validate()
     groups = set()
     for index in range(spec.draws):
         drawn = draw_scenario(spec, base, index)

@@ -308,9 +308,9 @@ def test_reachable_intervals_contain_reachable_and_measured(values, horizon, fra
 
 def test_joint_at_its_limit_does_not_move_past_it():
     p = neutral()  # a4 = 180 deg, its upper limit
-    intervals = reachable_intervals(p, 0.5, MODEL.limits)
+    intervals = reachable_intervals(p, 0.2, MODEL.limits)  # short of a4's lower limit too
     assert intervals[7, 1] == pytest.approx(np.pi)
-    assert intervals[7, 0] == pytest.approx(np.pi - 0.5 * MODEL.limits.alpha_rate_max[3])
+    assert intervals[7, 0] == pytest.approx(np.pi - 0.2 * MODEL.limits.alpha_rate_max[3])
 
 
 def test_measured_value_outside_limits_stays_in_its_interval():

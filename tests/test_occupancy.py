@@ -275,7 +275,7 @@ def test_prediction_grows_with_horizon_and_rates():
     assert np.all(large > small)
     fast = HumanModel(
         limits=HumanLimits(
-            v_max=2.5, omega_max=6.0, rho_rate_max=4.0, alpha_rate_max=[6.0, 6.0, 6.0, 6.0]
+            v_max=2.5, omega_max=6.0, rho_rate_max=4.0, alpha_rate_max=[10.0, 10.0, 6.0, 6.0]
         )
     )
     assert np.all(volumes(fast, p, 0.1) > small)
@@ -380,10 +380,12 @@ def test_slices_of_several_humans_with_their_own_ages():
 def test_short_horizon_reach_of_a_standing_worker():
     """Issue 12: at 0.1 s the forearm of a worker with arms hanging reached 1.06 m from the
     pelvis; the farthest reachable poses (searched by the tightness benchmark's reference)
-    reach 0.92 m, the polytope now 0.97 m. The issue's figure is of the model it had, walking
-    at 1.6 m/s (the default is now 2.07 m/s: 0.05 m more at 0.1 s)."""
+    reach 0.92 m, the polytope now 0.97 m. The issue's figure is of the model it had: walking
+    at 1.6 m/s, turning at 4.0 rad/s, its arms at 3.5 rad/s (4.0 the elbow). Today's
+    defaults, from real people, reach 1.34 m at 0.1 s (1.02 m with the old arm rates)."""
     p = neutral()
-    model = HumanModel(limits=HumanLimits(v_max=1.6))
+    model = HumanModel(limits=HumanLimits(v_max=1.6, omega_max=4.0,
+                                          alpha_rate_max=[3.5, 3.5, 3.5, 4.0]))
     pelvis = np.array([0.0, 0.0, model.dimensions.hip_height])
     forearm = predict_occupancy(model, p, 0.1)[4]
     assert forearm.limb == "forearm_right"

@@ -4,7 +4,7 @@
 #
 # Every range is [low, high], drawn uniformly; each draw from (seed, draw index) alone.
 # Rates are fractions of the base scenario's human rate limits (human.limits: v_max 2.07 m/s,
-# omega_max 5.4 rad/s, rho 2.5 rad/s, arms 3.5-4 rad/s), so a draw within the limits is an
+# omega_max 5.4 rad/s, rho 2.5 rad/s, arms 4.8-9.2 rad/s), so a draw within the limits is an
 # admissible motion of the model the cell is configured with.
 name: case_study
 base_scenario: scenarios/case_study.yaml   # below models/, or a path: the cell, path, safety

@@ -55,7 +55,7 @@ human:
     v_max: 2.07
     omega_max: 5.4
     rho_rate_max: 2.5
-    alpha_rate_max: [3.5, 3.5, 3.5, 4.0]
+    alpha_rate_max: [9.2, 9.2, 4.8, 5.9]
 
 # The body tracker: sample rate (Hz) and latency from sample to delivery (s).
 sensor:
