@@ -176,8 +176,9 @@ SLICE_HORIZONS = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
 @pytest.mark.parametrize("motion_aware", [False, True])
 @pytest.mark.parametrize("name", CLIPS)
 def test_the_prediction_contains_the_clips_at_every_slice_from_every_frame(name, motion_aware):
-    """Every recorded upper-body keypoint of the next 0.1-0.6 s stays in the slice of that
-    horizon, from every frame whose slice still lies within the clip: the short slices are
+    """Every recorded keypoint of the next 0.1-0.6 s stays in the slice of that horizon, the
+    legs' too (the fit ignores them: the model has no leg joints, its lower body is one
+    box), from every frame whose slice still lies within the clip: the short slices are
     checked to the clip's end too, where the reach clip's arms drop fastest (the humerus
     swinging at 9.1 rad/s over 0.1 s, the elbow at 5.9).
     With ``motion_aware`` the base velocity from the same stream (the live source's
@@ -207,7 +208,7 @@ def test_the_prediction_contains_the_clips_at_every_slice_from_every_frame(name,
             if k + last >= frames:
                 continue  # this slice's horizon runs past the clip
             points = np.array([point for frame in recording.frames[k : k + last + 1]
-                               for n, point in frame.items() if n not in IGNORED_KEYPOINTS])
+                               for point in frame.values()])
             planes = [ConvexHull(polytope.vertices).equations for polytope in polytopes]
             inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1)
                              for eq in planes], axis=0)
