@@ -166,6 +166,23 @@ def test_a_jumping_joint_is_covered_and_a_missing_one_is_not_needed():
     assert _worst_slack(recording, poses, ModelCache(HumanModel())) > 0.0
 
 
+BONES = tuple((f"{a}_{side}", f"{b}_{side}") for side in ("left", "right")
+              for a, b in (("clavicle", "shoulder"), ("shoulder", "elbow"), ("elbow", "wrist"),
+                           ("hip", "knee"), ("knee", "ankle"), ("ankle", "foot"))) + (
+    ("pelvis", "spine_navel"), ("spine_navel", "spine_chest"), ("spine_chest", "neck"),
+    ("neck", "head"), ("neck", "clavicle_left"), ("neck", "clavicle_right"))
+"""The clips' skeleton between its keypoints (canonical names): a bone between two joints of
+the prediction may still leave it between them."""
+
+
+def _skeleton_points(frames, along=np.linspace(0.0, 1.0, 6)[:, None]):
+    """Points of every keypoint and along every bone of ``frames`` (n, 3)."""
+    points = [point for frame in frames for point in frame.values()]
+    points += [point for frame in frames for a, b in BONES if a in frame and b in frame
+               for point in frame[a] + along * (frame[b] - frame[a])]
+    return np.array(points)
+
+
 MOCAP_PELVIS_ERROR = 0.002
 """m: the clips' pelvis (the BVH root's channels) is rounded to 0.01 CMU unit, 0.56 mm per
 axis, 0.8 mm horizontally (models/recordings/real/README.md); as much again is allowed for
@@ -176,9 +193,10 @@ SLICE_HORIZONS = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
 @pytest.mark.parametrize("motion_aware", [False, True])
 @pytest.mark.parametrize("name", CLIPS)
 def test_the_prediction_contains_the_clips_at_every_slice_from_every_frame(name, motion_aware):
-    """Every recorded keypoint of the next 0.1-0.6 s stays in the slice of that horizon, the
-    legs' too (the fit ignores them: the model has no leg joints, its lower body is one
-    box), from every frame whose slice still lies within the clip: the short slices are
+    """Every recorded keypoint of the next 0.1-0.6 s, and every point of the bones between
+    them, stays in the slice of that horizon, the legs' too (the fit ignores them: the
+    model has no leg joints, its lower body is one box), from every frame whose slice still
+    lies within the clip: the short slices are
     checked to the clip's end too, where the reach clip's arms drop fastest (the humerus
     swinging at 9.1 rad/s over 0.1 s, the elbow at 5.9).
     With ``motion_aware`` the base velocity from the same stream (the live source's
@@ -207,8 +225,7 @@ def test_the_prediction_contains_the_clips_at_every_slice_from_every_frame(name,
         for polytopes, last in zip(slices, steps, strict=True):
             if k + last >= frames:
                 continue  # this slice's horizon runs past the clip
-            points = np.array([point for frame in recording.frames[k : k + last + 1]
-                               for point in frame.values()])
+            points = _skeleton_points(recording.frames[k : k + last + 1])
             planes = [ConvexHull(polytope.vertices).equations for polytope in polytopes]
             inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1)
                              for eq in planes], axis=0)
