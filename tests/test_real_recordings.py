@@ -175,8 +175,12 @@ BONES = tuple((f"{a}_{side}", f"{b}_{side}") for side in ("left", "right")
 the prediction may still leave it between them."""
 
 
-def _skeleton_points(frames, along=np.linspace(0.0, 1.0, 6)[:, None]):
-    """Points of every keypoint and along every bone of ``frames`` (n, 3)."""
+ALONG_BONES = np.linspace(0.0, 1.0, 6)[:, None]
+
+
+def _skeleton_points(frames):
+    """Points of every keypoint and along every bone (``ALONG_BONES``) of ``frames`` (n, 3)."""
+    along = ALONG_BONES
     points = [point for frame in frames for point in frame.values()]
     points += [point for frame in frames for a, b in BONES if a in frame and b in frame
                for point in frame[a] + along * (frame[b] - frame[a])]
