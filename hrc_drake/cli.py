@@ -34,6 +34,10 @@ SUBCOMMANDS = {
         "hrc_drake.loopback",
         "A whole cell on this machine: simulated IRC5, runner and a recorded worker over UDP.",
     ),
+    "rates": (
+        "hrc_drake.tracking.motion_rates",
+        "How fast recorded people moved (keypoint clips), against the human model's limits.",
+    ),
     "irc5-sim": (
         "hrc_drake.irc5.simulated",
         "Serve a simulated IRC5 controller on a TCP port (for loopback tests and demos).",

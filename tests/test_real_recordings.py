@@ -3,10 +3,15 @@
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
-from scipy.spatial.transform import Rotation
 
 import hrc_drake.human.fit as fit_module
-from hrc_drake.human import BodyCalibration, HumanModel, fit_keypoints, predict_occupancy
+from hrc_drake.human import (
+    BodyCalibration,
+    HumanLimits,
+    HumanModel,
+    fit_keypoints,
+    predict_occupancy,
+)
 from hrc_drake.human.base_motion import BaseMotion
 from hrc_drake.human.bodies import ModelCache
 from hrc_drake.human.fit import IGNORED_KEYPOINTS
@@ -15,6 +20,7 @@ from hrc_drake.human.occupancy import predict_occupancy_slices
 from hrc_drake.systems.live_pose_source import LiveHumanPoseSource, LivePoseConfig, _Tracks
 from hrc_drake.tracking.arm_poses import unconstrained_arm_poses
 from hrc_drake.tracking.frames import SkeletonFrame
+from hrc_drake.tracking.motion_rates import exceeded, measure_rates
 from hrc_drake.tracking.real_recordings import REAL_RECORDINGS, real_recording
 
 CLIPS = sorted(REAL_RECORDINGS)
@@ -269,67 +275,18 @@ def test_a_calibrated_body_is_re_estimated_once_a_window_after_its_history_fills
         recording.frames[1]).add(recording.frames[2]).add(recording.frames[3]).frames_added == 4
 
 
-def _angle(a, b):
-    """Angle (rad) between the rows of ``a`` and ``b``."""
-    cosine = np.sum(a * b, axis=-1) / np.linalg.norm(a, axis=-1) / np.linalg.norm(b, axis=-1)
-    return np.arccos(np.clip(cosine, -1.0, 1.0))
-
-
-def _arm_rates(recording, side, step):
-    """The arm's fastest motions over ``step`` frames, straight from the keypoints (no fit,
-    so no angle convention): the humerus's swing (the angle its direction turns), the
-    elbow's included angle, and the humerus's spin about itself where the elbow is bent
-    (under 150 deg, so the forearm shows the spin), all in rad/s."""
-    frames = recording.frames
-    shoulder, elbow, wrist = (np.array([f[f"{joint}_{side}"] for f in frames])
-                              for joint in ("shoulder", "elbow", "wrist"))
-    time = step * recording.frame_time
-    humerus, forearm = elbow - shoulder, wrist - elbow
-    swing = np.max(_angle(humerus[step:], humerus[:-step])) / time
-    included = _angle(-humerus, forearm)
-    flexion = np.max(np.abs(included[step:] - included[:-step])) / time
-    axis = humerus / np.linalg.norm(humerus, axis=1, keepdims=True)
-    across = forearm - np.sum(forearm * axis, axis=1, keepdims=True) * axis
-    across /= np.linalg.norm(across, axis=1, keepdims=True)
-    frames_of_arm = np.stack([axis, across, np.cross(axis, across)], axis=2)
-    bent = included < np.radians(150.0)
-    spins = [abs(Rotation.from_matrix(frames_of_arm[k + step] @ frames_of_arm[k].T).as_rotvec()
-                 @ (axis[k] + axis[k + step])) / np.linalg.norm(axis[k] + axis[k + step]) / time
-             for k in range(len(frames) - step) if bent[k] and bent[k + step]]
-    return swing, flexion, max(spins, default=0.0)
-
-
 @pytest.mark.parametrize("name", CLIPS)
 def test_the_default_rates_are_not_below_the_clips_own(name):
     """The default rates are at least what the recorded people did, over 0.1 s (as
-    beyond-the-paper.md item 6 measures). The model turns the hips with its heading, so
-    the pelvis's yaw (the line between the hips) is the heading's rate; the trunk's lean is
-    the angle of pelvis-to-neck from the vertical. The arm: where a1's and a2's axes are
-    both across the humerus (the arm hanging), the model swings it at a1's or a2's rate
-    along each, so the slower of them bounds the humerus's swing in every direction;
-    a4 is the elbow's included angle; a3 the humerus's spin, measured in the world (so
-    it also holds the trunk's turn: an upper bound on a3's rate)."""
+    beyond-the-paper.md item 6 measures; `hrc_drake.tracking.motion_rates` says what each
+    figure is and which limit bounds it)."""
     recording = real_recording(name)
+    times = np.arange(len(recording.frames)) * recording.frame_time
+    rates = measure_rates(times, recording.frames)
     limits = HumanModel().limits
-    step = round(0.1 / recording.frame_time)
-    frames = recording.frames
-
-    def rate(angle):
-        return np.max(np.abs(angle[step:] - angle[:-step])) / (step * recording.frame_time)
-
-    across = np.array([f["hip_left"] - f["hip_right"] for f in frames])
-    heading = np.unwrap(np.arctan2(across[:, 0], -across[:, 1]))
-    assert rate(heading) <= limits.omega_max
-    pelvis = np.array([(f["hip_left"] + f["hip_right"]) / 2.0 for f in frames])
-    up = np.array([f["neck"] for f in frames]) - pelvis
-    lean = np.arctan2(np.hypot(up[:, 0], up[:, 1]), up[:, 2])
-    assert rate(lean) <= limits.rho_rate_max
-    a1, a2, a3, a4 = limits.alpha_rate_max
-    fastest = np.max([_arm_rates(recording, side, step) for side in ("left", "right")], axis=0)
-    assert fastest[0] <= min(a1, a2)
-    assert fastest[1] <= a4
-    assert fastest[2] <= a3
+    assert exceeded(rates, limits) == []
     if name == "turn":  # the fastest turn shipped: 5.38 rad/s, above the old 4.0
-        assert rate(heading) > 4.0
+        assert rates.heading_rate > 4.0
     if name == "reach":  # the arms dropping: above the old 3.5 (swing, spin) and 4.0 (elbow)
-        assert fastest[0] > 3.5 and fastest[1] > 4.0 and fastest[2] > 3.5
+        old = HumanLimits(alpha_rate_max=[3.5, 3.5, 3.5, 4.0])
+        assert exceeded(rates, old) == ["humerus_swing", "humerus_spin", "elbow_rate"]

@@ -215,20 +215,20 @@ class HumanLimits:
       slower. One clip is a floor, not a bound: raise it for a livelier site.
     - ``rho_rate_max = 2.5`` rad/s (143 deg/s): fast trunk flexion.
     - ``alpha_rate_max = [9.2, 9.2, 4.8, 5.9]`` rad/s for a1..a4 (both arms): the
-      fastest the shipped CMU clips' arms moved over 0.1 s, straight from their
-      keypoints (no fit, so no angle convention; ``test_real_recordings``): the
-      humerus swung at 9.13 rad/s (``cmu_14_07_reach.bvh``, the arms dropping from
-      over the head), which a1 and a2 must each reach, since with the arm hanging
-      their axes are both across it and the model swings it at one's rate along each;
-      the elbow's included angle changed at 5.86 rad/s (the same drop; the turn's
-      right elbow 4.98); the humerus spun about itself at 4.73 rad/s where the elbow
-      was bent (measured in the world, so it holds any trunk turn too: an upper bound
-      for a3). Four clips are a floor, not a bound. Until session 10 they were
-      [3.5, 3.5, 3.5, 4.0], from no source; the suite measured the same to 0.1 %
-      (late slices bind, where either sweeps most of an arm's range) and the
-      occupancy update no slower. ISO 13855's hand speed of 2.0 m/s: a1 or a2 alone,
-      with the arm straight, moves the hand keypoint (0.81 m from the shoulder with
-      the default dimensions) at 9.2 * 0.81 = 7.5 m/s relative to the body
+      fastest the shipped CMU clips' arms moved over 0.1 s, straight from their keypoints
+      (no fit, so no angle convention: `hrc_drake.tracking.motion_rates`, ``hrc-drake
+      rates``). The humerus swung at 9.13 rad/s (``cmu_14_07_reach.bvh``, the arms
+      dropping from over the head), which a1 and a2 must each reach, since with the arm
+      hanging their axes are both across it and the model swings it at one's rate along
+      each; the elbow's included angle changed at 5.86 rad/s (the same drop; the turn's
+      right elbow 4.98); the humerus spun about itself at 4.73 rad/s where the elbow was
+      bent (measured in the world, so it holds any trunk turn too: an upper bound for a3).
+      Four clips are a floor, not a bound: measure your own people with ``hrc-drake
+      rates``. Until session 10 they were [3.5, 3.5, 3.5, 4.0], from no source; the suite
+      measured the same to 0.1 % (late slices bind, where either sweeps most of an arm's
+      range) and the occupancy update no slower. ISO 13855's hand speed of 2.0 m/s: a1 or
+      a2 alone, with the arm straight, moves the hand keypoint (0.81 m from the shoulder
+      with the default dimensions) at 9.2 * 0.81 = 7.5 m/s relative to the body
       (``test_default_rates_imply_iso_13855_hand_speed`` checks the 2.0).
 
     ``arm_limits``: which coupled arm limits bound the arms, ``recorded`` (the
