@@ -225,10 +225,11 @@ class HumanLimits:
       bent (measured in the world, so it holds any trunk turn too: an upper bound for a3).
       Four clips are a floor, not a bound: measure your own people with ``hrc-drake
       rates``. Until session 10 they were [3.5, 3.5, 3.5, 4.0], from no source; the suite
-      measured the same to 0.1 % (late slices bind, where either sweeps most of an arm's
-      range) and the occupancy update no slower. ISO 13855's hand speed of 2.0 m/s: a1 or
-      a2 alone, with the arm straight, moves the hand keypoint (0.81 m from the shoulder
-      with the default dimensions) at 9.2 * 0.81 = 7.5 m/s relative to the body
+      measured the same to 0.1 % (each slow-down starts bound by the last slice, where
+      either sweeps most of an arm's range) and the occupancy update no slower. ISO
+      13855's hand speed of 2.0 m/s: a1 or a2 alone, with the arm straight, moves the hand
+      keypoint (0.81 m from the shoulder with the default dimensions) at 9.2 * 0.81 =
+      7.5 m/s relative to the body
       (``test_default_rates_imply_iso_13855_hand_speed`` checks the 2.0).
 
     ``arm_limits``: which coupled arm limits bound the arms, ``recorded`` (the
