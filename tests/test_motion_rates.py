@@ -136,3 +136,5 @@ def test_the_command_passes_the_shipped_clips_and_fails_lowered_limits(tmp_path,
     assert "ABOVE THE MODEL'S LIMITS: humerus_swing, humerus_spin, elbow_rate" in out
     assert cli.main(["rates", str(tmp_path / "clip.txt")]) == 2
     assert "not a .bvh" in capsys.readouterr().err
+    assert cli.main(["rates", "--scenario", str(tmp_path / "missing.yaml")]) == 2
+    assert "hrc-drake rates:" in capsys.readouterr().err

@@ -225,14 +225,12 @@ def main(args) -> int:
     """Print each clip's largest rates against the model's limits; 1 if any is above them."""
     import sys
 
-    if args.scenario:
-        from hrc_drake.scenario import load_scenario
-
-        limits = load_scenario(args.scenario).human.limits
-        source = args.scenario
-    else:
-        limits, source = HumanLimits(), "HumanLimits() defaults"
+    limits, source = HumanLimits(), "HumanLimits() defaults"
     try:
+        if args.scenario:
+            from hrc_drake.scenario import load_scenario
+
+            limits, source = load_scenario(args.scenario).human.limits, args.scenario
         clips = _clips(args)
         measured = [(name, measure_rates(times, frames, args.window))
                     for name, times, frames in clips]
