@@ -121,6 +121,14 @@ def _run_live(recording, config, perturb=None):
     return tracks, out
 
 
+def _slack(points, polytopes) -> float:
+    """Smallest distance (m) of ``points`` (n, 3) inside the union of ``polytopes``
+    (negative: one is outside them all)."""
+    planes = [ConvexHull(polytope.vertices).equations for polytope in polytopes]
+    inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1) for eq in planes], axis=0)
+    return float(inside.min())
+
+
 def _worst_slack(recording, poses_per_frame, cache):
     """Smallest distance (m) inside the predicted occupancy of any recorded upper-body
     keypoint over the next HORIZON (negative: outside)."""
@@ -129,13 +137,10 @@ def _worst_slack(recording, poses_per_frame, cache):
     for k in range(len(recording.frames) - steps):
         poses = poses_per_frame[k]
         model = cache.model(poses.bodies[0], poses.margins[0])
-        planes = [ConvexHull(polytope.vertices).equations
-                  for polytope in predict_occupancy(model, poses.configurations[0], HORIZON)]
         points = np.array([point for frame in recording.frames[k : k + steps + 1]
                            for name, point in frame.items() if name not in IGNORED_KEYPOINTS])
-        inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1) for eq in planes],
-                        axis=0)
-        worst = min(worst, float(inside.min()))
+        polytopes = predict_occupancy(model, poses.configurations[0], HORIZON)
+        worst = min(worst, _slack(points, polytopes))
     return worst
 
 
@@ -235,11 +240,8 @@ def test_the_prediction_contains_the_clips_at_every_slice_from_every_frame(name,
         for polytopes, last in zip(slices, steps, strict=True):
             if k + last >= frames:
                 continue  # this slice's horizon runs past the clip
-            points = _skeleton_points(recording.frames[k : k + last + 1])
-            planes = [ConvexHull(polytope.vertices).equations for polytope in polytopes]
-            inside = np.max([-np.max(points @ eq[:, :3].T + eq[:, 3], axis=1)
-                             for eq in planes], axis=0)
-            worst = min(worst, float(inside.min()))
+            worst = min(worst, _slack(_skeleton_points(recording.frames[k : k + last + 1]),
+                                      polytopes))
             checked.add((k, last))
     assert (frames - 1 - steps[0], steps[0]) in checked  # the shortest slice, at the end
     assert len(checked) > 10 * SLICE_HORIZONS.size
