@@ -458,7 +458,11 @@ def main(args: argparse.Namespace) -> int:
     host, port = server.address
     print(f"irc5-sim: listening on {host}:{port} for {config.duration:g} s", flush=True)
     try:
-        server.wait()
+        # Short waits, not one: the main thread must run to raise KeyboardInterrupt, and a
+        # lock wait woken by nothing kept Ctrl-C waiting out the duration (seen twice in the
+        # full test suite, never alone).
+        while not server.wait(0.2):
+            pass
     except KeyboardInterrupt:
         pass
     finally:
