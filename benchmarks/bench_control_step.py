@@ -14,15 +14,21 @@ copies of the polytopes, alternated). Wall-clock
 percentiles depend on the machine's load (printed); the CPU time of the thread is less
 affected by other processes.
 
+``--sweep '{"heading_max_arc": 0.1745}'`` times the plane rows again on the same workers
+with their occupancy predicted under other `SweepSettings` (its polytopes' vertex count
+is what the step's distances scale with).
+
 Run: .venv/bin/python benchmarks/bench_control_step.py   (prints p50/p99 in microseconds)
 """
 
 import argparse
+import json
 import os
 import time
 
 import numpy as np
 
+from hrc_drake.human import SweepSettings
 from hrc_drake.robot.braking import BrakingConfig, step_override
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.path import load_path_config, make_path
@@ -54,7 +60,8 @@ def humans(count: int, rng) -> list:
     return polytopes
 
 
-def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6), plan=0.0, more=3):
+def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6), plan=0.0, more=3,
+                  settings=None):
     """Slices of ``count`` workers ``distance`` m from the base, facing it, measured 0.05 s
     ago: slice k covers (0.5 + 1/30) k / K s ahead (the predictor's spacing), then ``more``
     slices out to ``plan`` s longer (a planned slow-down's)."""
@@ -73,11 +80,13 @@ def sliced_humans(count: int, slices: int, rng, distance=(1.8, 2.6), plan=0.0, m
     ahead = (TS + 1 / 30) * np.arange(1, slices + 1) / slices
     if plan > 0.0:
         ahead = np.r_[ahead, ahead[-1] + plan * np.arange(1, more + 1) / more]
-    return [(offset, predict_occupancies(model, configurations, 0.05 + offset))
+    return [(offset, predict_occupancies(model, configurations, 0.05 + offset,
+                                         settings=settings))
             for offset in ahead]
 
 
-def bench_certificate(kinematics, path, slices: int, rng, slow_down: float = 0.0) -> None:
+def bench_certificate(kinematics, path, slices: int, rng, slow_down: float = 0.0,
+                      settings=None) -> None:
     """The plane rows' certificate in a closed loop with the braking model (and with a
     planned slow-down of ``slow_down`` s: a second certificate each step)."""
     period, braking = 0.004, BrakingConfig()
@@ -91,12 +100,14 @@ def bench_certificate(kinematics, path, slices: int, rng, slow_down: float = 0.0
           f"{(time.perf_counter() - start) * 1e3:.0f} ms")
     for count in (1, 2, 4):
         sliced = sliced_humans(count, slices, rng,
-                               plan=max(slow_down - braking.stop_time, 0.0))
+                               plan=max(slow_down - braking.stop_time, 0.0), settings=settings)
         start = time.perf_counter()
         obstacles = SlicedObstacles(sliced)
         stack = (time.perf_counter() - start) * 1e3
-        print(f"{count} human(s): {sum(len(p) for _, p in sliced)} polytopes in {slices} "
-              f"slices, stacked once per occupancy update in {stack:.2f} ms")
+        vertices = sum(len(q.vertices) for _, p in sliced for q in p)
+        print(f"{count} human(s): {sum(len(p) for _, p in sliced)} polytopes ({vertices} "
+              f"vertices) in {slices} slices, stacked once per occupancy update in "
+              f"{stack:.2f} ms")
         for solver in SOLVERS:
             certifier = MotionCertifier(table, kinematics.clearance, braking, period,
                                         solver=solver, slow_down_time=slow_down)
@@ -132,6 +143,9 @@ def main() -> None:
                         help="occupancy slices (plane rows; default: safety.slices)")
     parser.add_argument("--slow-down", type=float, default=0.0,
                         help="safety.slow_down_time (s; 0: off), timed beside the default")
+    parser.add_argument("--sweep", default=None,
+                        help="SweepSettings fields as JSON for the plane rows' occupancy, "
+                             "timed beside the default (e.g. a finer ring grid)")
     args = parser.parse_args()
     load = os.getloadavg()[0]
     print(f"load average {load:.1f} on "
@@ -151,6 +165,10 @@ def main() -> None:
     print(f"IRB 140: {m} segments; {STEPS} steps along the path; "
           f"Jacobians alone {percentiles(samples)}")
     bench_certificate(kinematics, path, args.slices, np.random.default_rng(1))
+    if args.sweep:  # the same workers, their occupancy predicted with other settings
+        print(f"occupancy settings {args.sweep}:")
+        bench_certificate(kinematics, path, args.slices, np.random.default_rng(1),
+                          settings=SweepSettings(**json.loads(args.sweep)))
     if args.slow_down:  # the same workers
         bench_certificate(kinematics, path, args.slices, np.random.default_rng(1),
                           args.slow_down)

@@ -48,7 +48,7 @@ def _limbs():
 
 
 LIMBS = _limbs()
-BODY = np.concatenate(LIMBS)  # 1344 vertices
+BODY = np.concatenate(LIMBS)  # 1792 vertices
 
 
 def _segments(rng, centre, count, spread):
@@ -58,8 +58,8 @@ def _segments(rng, centre, count, spread):
 
 
 def test_production_sizes():
-    # The ring grid's 2 + 4 x 24 normals: 192 vertices a limb (SweepSettings).
-    assert {len(v) for v in LIMBS} == {192} and len(BODY) == 1344
+    # The ring grid's 2 + 4 x 32 normals: 256 vertices a limb (SweepSettings).
+    assert {len(v) for v in LIMBS} == {256} and len(BODY) == 1792
 
 
 @pytest.mark.parametrize("index", range(7))

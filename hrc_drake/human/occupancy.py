@@ -92,7 +92,13 @@ class SweepSettings:
     grid for all slices: azimuth steps of at most ``heading_max_arc`` (rad; a
     multiple of 4 azimuths, so the body's own normals are on it) on rings at
     ``elevations`` (degrees) plus the poles: 2 + rings x azimuths normals, twice
-    that less 4 vertices per limb (192 by default). The unicycle's final heading is
+    that less 4 vertices per limb (256 by default). 11.25 deg (32 azimuths) against
+    15 deg (24), measured (``bench_occupancy.py --tightness 200``): every limb's mean
+    overshoot lower at every horizon 0.1-0.6 s, the forearms' 0.136-0.155 -> 0.098-0.111
+    m at 0.1 s and at most 0.115 m anywhere; one update of 13 slices 9-16 % more CPU
+    (p50 3.05 -> 3.55 and 2.95 -> 3.22 ms, alternated), the control step unchanged
+    (``bench_control_step.py --sweep``); 10 deg (36) is tighter from 0.2 s on but costs
+    20-60 % more. The unicycle's final heading is
     split into parts of at most ``turn_cell`` (rad), each with the walk it allows
     (45 deg: within 5 mm of 10 deg parts, measured). A limb whose enclosing
     vertices lie more than ``fit_above`` (m) outside a neighbouring plane (a kink
@@ -108,7 +114,7 @@ class SweepSettings:
     pruning_normals: int = 42
     fit_pruning: bool = True
     arm_cores: bool = False
-    heading_max_arc: float = float(np.radians(15.0))
+    heading_max_arc: float = float(np.radians(11.25))
     elevations: list[float] = field(default_factory=lambda: [-50.0, -15.0, 15.0, 50.0])
     turn_cell: float = float(np.radians(45.0))
     fit_above: float = math.inf
