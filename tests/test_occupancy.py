@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
 from hrc_drake.human import BodyDimensions, HumanLimits, HumanModel
-from hrc_drake.human.geometry import arc_samples, convex_hull
+from hrc_drake.human.geometry import arc_samples, convex_hull, lattice_directions
 from hrc_drake.human.limits import project_arm_deg, project_to_limits
 from hrc_drake.human.occupancy import (
     SweepSettings,
@@ -390,6 +390,24 @@ def test_short_horizon_reach_of_a_standing_worker():
     forearm = predict_occupancy(model, p, 0.1)[4]
     assert forearm.limb == "forearm_right"
     assert np.linalg.norm(forearm.vertices - pelvis, axis=1).max() < 1.0
+
+
+def test_forearms_at_a_short_horizon_stay_near_the_reachable_set():
+    """Issue 12 item 4: at 0.1 s each forearm's polytope reaches on average less than 0.15 m
+    past the farthest poses 100 searched motions reach, for a leaning worker with both arms
+    raised (the case that was loosest). The default ring grid (11.25 deg) does; its old
+    15 deg step did not (0.169 and 0.160 m, against 0.124 and 0.121)."""
+    p = project_to_limits(np.array([-0.08, -1.36, -1.3, 1.1, 1.11, 1.91, 1.23, 0.63, 0.09,
+                                    -0.16, -0.92, 2.75]), MODEL.limits.arm)
+    directions = lattice_directions(100)
+    space = MotionSpace(MODEL, p, 0.1, "unicycle")
+    polytopes = {poly.limb: poly for poly in predict_occupancy(MODEL, p, 0.1)}
+    for limb in ("forearm_right", "forearm_left"):
+        reference, _ = support_lower_bounds(space, limb, directions, 100,
+                                            rng=np.random.default_rng(0))
+        excess = (polytopes[limb].vertices @ directions.T).max(axis=0) - reference
+        assert excess.min() > -1e-9  # the searched poses lie inside
+        assert excess.mean() < 0.15, (limb, excess.mean())
 
 
 def test_bad_input_raises():
