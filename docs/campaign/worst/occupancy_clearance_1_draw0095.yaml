@@ -83,7 +83,7 @@ human:
     pruning_normals: 42
     fit_pruning: true
     arm_cores: false
-    heading_max_arc: 0.2617993877991494
+    heading_max_arc: 0.19634954084936207
     elevations: [-50.0, -15.0, 15.0, 50.0]
     turn_cell: 0.7853981633974483
     fit_above: .inf

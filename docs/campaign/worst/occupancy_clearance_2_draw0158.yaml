@@ -1,5 +1,5 @@
 # Campaign 'case_study', draw 158 (seed 14) under occupancy: clearance among the worst.
-# Its row: progress 0.2513 cycles, min clearance moving 0.5126 m, at rest 0.1728 m, stopped 5.216 s.
+# Its row: progress 0.2525 cycles, min clearance moving 0.5125 m, at rest 0.1728 m, stopped 5.216 s.
 # Replay: hrc-drake simulate occupancy_clearance_2_draw0158.yaml
 based_on: ''
 name: case_study_draw0158_occupancy
@@ -83,7 +83,7 @@ human:
     pruning_normals: 42
     fit_pruning: true
     arm_cores: false
-    heading_max_arc: 0.2617993877991494
+    heading_max_arc: 0.19634954084936207
     elevations: [-50.0, -15.0, 15.0, 50.0]
     turn_cell: 0.7853981633974483
     fit_above: .inf
