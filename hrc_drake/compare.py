@@ -46,6 +46,9 @@ FULL_SPEED = 0.999
 """Applied delta at or above which the robot counts as at full speed (as ``simulate``)."""
 EPISODE_GAP = 1.0
 """Slow-downs (delta < 1) less than this many seconds apart count as one approach."""
+BRIEF_RESTART = 0.1
+"""s: a restart whose command is back at 0 within this (the default controller latency, so
+the controller has not yet applied it) is stop and go, not a resumption of the work."""
 LAW_COLOURS = {"occupancy": "tab:blue", "ssm": "tab:orange", "zone": "tab:green",
                "none": "tab:gray"}
 
@@ -62,7 +65,8 @@ class RunMetrics:
     one after it (a robot that has just stopped against a person has hit them).
     ``approaches``: per slow-down, the nearest worker's distance from the robot base's axis
     when the commanded delta first drops below 1, and when it first reaches 0 (None if it
-    does not).
+    does not). ``restarts``: how often the commanded delta left 0 after a stop (the start-up
+    not counted); ``brief_restarts``: those back at 0 within ``BRIEF_RESTART`` (stop and go).
     """
 
     scenario: str
@@ -76,6 +80,8 @@ class RunMetrics:
     contact_moving_time: float
     contact_at_rest_time: float
     approaches: list = field(default_factory=list)
+    restarts: int = 0
+    brief_restarts: int = 0
     wall_time: float = 0.0
 
     @property
@@ -128,6 +134,22 @@ def approach_distances(time_s, delta, distance) -> list:
     return result
 
 
+def restart_counts(time_s, delta) -> tuple[int, int]:
+    """(restarts, brief ones): how often ``delta`` leaves 0 after having been above it (a
+    stop, then a restart; the start-up is not one), and how many of those are back at 0
+    within ``BRIEF_RESTART`` s (stop and go: a motion too short to be of use)."""
+    time_s, delta = np.asarray(time_s, dtype=float), np.asarray(delta, dtype=float)
+    stopped = delta <= 0.0
+    leaves = np.flatnonzero(stopped[:-1] & ~stopped[1:]) + 1
+    if leaves.size and not np.any(~stopped[:leaves[0]]):
+        leaves = leaves[1:]  # the start-up
+    stops = np.flatnonzero(~stopped[:-1] & stopped[1:]) + 1  # the first rows back at 0
+    following = np.searchsorted(stops, leaves)
+    has_stop = following < stops.size
+    back = time_s[stops[following[has_stop]]] - time_s[leaves[has_stop]]
+    return int(leaves.size), int(np.count_nonzero(back < BRIEF_RESTART))
+
+
 def worker_distances(log: dict, axis_xy) -> np.ndarray:
     """Per row, the nearest worker's horizontal distance (m) from the robot base's axis."""
     humans = log["human_configurations"]
@@ -150,6 +172,8 @@ def measure(log: dict, scenario, law: str, clearance: np.ndarray, distance: np.n
     def smallest(mask):
         return float(clearance[mask].min()) if np.any(mask) else float("inf")
 
+    restarts, brief = restart_counts(log["time"], log["delta_commanded"])
+
     return RunMetrics(
         scenario=scenario.name,
         law=law,
@@ -162,6 +186,8 @@ def measure(log: dict, scenario, law: str, clearance: np.ndarray, distance: np.n
         contact_moving_time=float(np.count_nonzero(contact & moving) * period),
         contact_at_rest_time=float(np.count_nonzero(contact & ~moving) * period),
         approaches=approach_distances(log["time"], log["delta_commanded"], distance),
+        restarts=restarts,
+        brief_restarts=brief,
         wall_time=wall_time,
     )
 
@@ -269,7 +295,8 @@ def _progress(done: int, total: int, label: str, start: float) -> None:
 
 HEADER = ("scenario", "law", "progress (cycles)", "progress / ssm", "full speed (s)",
           "stopped (s)", "min clearance moving (m)", "min clearance at rest (m)",
-          "contact moving", "contact at rest", "approaches: distance at delta < 1 / = 0 (m)")
+          "contact moving", "contact at rest", "approaches: distance at delta < 1 / = 0 (m)",
+          f"restarts (back at 0 within {BRIEF_RESTART:g} s)")
 
 
 def _distance(value: float) -> str:
@@ -295,12 +322,14 @@ def table_rows(metrics: list[RunMetrics]) -> list[list[str]]:
         rows.append([m.scenario, m.law, f"{m.progress:.3f}", ratio, f"{m.time_at_full_speed:.2f}",
                      f"{m.time_stopped:.2f}", _distance(m.min_clearance_moving),
                      _distance(m.min_clearance_at_rest), _contact(m.contact_moving_time),
-                     _contact(m.contact_at_rest_time), _approaches(m.approaches)])
+                     _contact(m.contact_at_rest_time), _approaches(m.approaches),
+                     f"{m.restarts} ({m.brief_restarts})"])
     return rows
 
 
 def totals(metrics: list[RunMetrics]) -> list[list[str]]:
-    """Per law: total progress, its ratio to ssm's, time stopped, runs with moving contact."""
+    """Per law: total progress, its ratio to ssm's, time stopped, runs with moving contact,
+    restarts (brief ones)."""
     laws = list(dict.fromkeys(m.law for m in metrics))
     total = {law: sum(m.progress for m in metrics if m.law == law) for law in laws}
     rows = []
@@ -309,7 +338,9 @@ def totals(metrics: list[RunMetrics]) -> list[list[str]]:
         ratio = f"{total[law] / total['ssm']:.2f}" if total.get("ssm") else "-"
         rows.append([law, f"{total[law]:.3f}", ratio,
                      f"{sum(m.time_stopped for m in runs):.1f}",
-                     f"{sum(m.contact_moving for m in runs)} of {len(runs)}"])
+                     f"{sum(m.contact_moving for m in runs)} of {len(runs)}",
+                     f"{sum(m.restarts for m in runs)} "
+                     f"({sum(m.brief_restarts for m in runs)})"])
     return rows
 
 
@@ -323,7 +354,9 @@ def write_tables(metrics: list[RunMetrics], output: Path, wall_time: float) -> t
     lines = _markdown(HEADER, table_rows(metrics))
     lines += ["", "Suite totals:", ""]
     lines += _markdown(("law", "progress (cycles)", "progress / ssm", "stopped (s)",
-                        "runs with contact while moving"), totals(metrics))
+                        "runs with contact while moving",
+                        f"restarts (back at 0 within {BRIEF_RESTART:g} s)"),
+                       totals(metrics))
     simulated = sum(m.duration for m in metrics)
     lines += ["", f"{len(metrics)} runs, {simulated:.0f} s simulated, wall time "
               f"{wall_time:.0f} s ({os.cpu_count()} cores)."]

@@ -60,6 +60,20 @@ def test_approaches_are_slow_downs_from_full_speed():
     assert result == [(distance[4], distance[6]), (distance[14], None)]
 
 
+def test_restarts_count_each_resumption_after_a_stop_and_the_brief_ones():
+    t = np.arange(0.0, 3.0, 0.02)
+    delta = np.zeros_like(t)
+    delta[5:40] = 1.0  # the start-up: not a restart
+    delta[50:52] = 0.3  # a restart back at 0 after 0.04 s: brief
+    delta[60:80] = 0.5  # one that lasts 0.4 s
+    delta[100:] = 0.2  # one still moving at the end
+    assert compare.restart_counts(t, delta) == (3, 1)
+    assert compare.restart_counts(t, np.ones_like(t)) == (0, 0)
+    moving_from_the_start = np.ones_like(t)
+    moving_from_the_start[10:20] = 0.0
+    assert compare.restart_counts(t, moving_from_the_start) == (1, 0)
+
+
 def test_compare_end_to_end_on_two_short_scenarios(tmp_path):
     files = [str(SUITE / "walk_past_front.yaml"), str(SUITE / "recorded_clip.yaml")]
     parser = argparse.ArgumentParser()

@@ -14,7 +14,7 @@ from hrc_drake.robot.braking import BrakingConfig
 from hrc_drake.robot.irb140 import make_irb140_plant
 from hrc_drake.robot.segments import SegmentKinematics, load_segments
 from hrc_drake.safety import SafetyConfig
-from hrc_drake.safety.ssm import ssm_speed_scaling
+from hrc_drake.safety.ssm import SsmConfig, ssm_speed_scaling
 from hrc_drake.scenario import load_scenario
 from hrc_drake.station import build_diagram
 from hrc_drake.systems.full_speed import FullSpeed
@@ -151,6 +151,37 @@ def test_ssm_system_fails_safe(kinematics):
     unconnected[1].SetDiscreteState(unconnected[0].EvalUniquePeriodicDiscreteUpdate(
         unconnected[1]))
     assert unconnected[0].GetOutputPort("commanded_override").Eval(unconnected[1])[0] == 0.0
+
+
+def test_ssm_restart_delay_holds_a_stopped_robot_until_the_later_separation_holds(
+        kinematics):
+    """``ssm.restart_delay``: after a stop, delta stays 0 while S_p holds now but not with each
+    T_r longer by the delay; a moving robot takes the law's delta as before; off (0, the
+    default) it restarts at once."""
+    model = HumanModel()
+    r_a, r_b, J_a, J_b = kinematics.evaluate(np.zeros(6))
+
+    def deltas(x):
+        p = standing(x, 0.95).configurations[0]
+        keypoints = np.array(list(model.keypoints(p).values()))
+        reaction = np.full(len(keypoints), 0.1 + 0.05 + 0.004)
+        return [ssm_speed_scaling(r_a, r_b, J_a, J_b, kinematics.radii, np.full(6, 0.5),
+                                  keypoints, reaction + extra, 0.3, SafetyConfig().ssm).delta
+                for extra in (0.0, 0.1)]
+
+    held = next(x for x in np.arange(1.0, 3.0, 0.01) if deltas(x)[0] > 0.0)
+    assert deltas(held)[1] == 0.0  # within v_h * 0.1 s = 0.16 m of the boundary
+    free = next(x for x in np.arange(held, 3.0, 0.01) if deltas(x)[1] > 0.0)
+    config = SafetyConfig(law="ssm", ssm=SsmConfig(restart_delay=0.1))
+    system = SsmSpeedScaling(kinematics, model, config, BrakingConfig(), 0.004)
+    context = system.CreateDefaultContext()  # starts stopped (delta 0)
+    assert ssm_step(system, context, standing(held, 0.95))[0] == 0.0
+    assert ssm_step(system, context, standing(free, 0.95))[0] > 0.0  # restarts
+    moving = ssm_step(system, context, standing(held, 0.95))[0]
+    assert math.isclose(moving, deltas(held)[0], rel_tol=1e-9)  # moving: no hysteresis
+    plain, plain_context = make_ssm(kinematics)
+    assert math.isclose(ssm_step(plain, plain_context, standing(held, 0.95))[0],
+                        deltas(held)[0], rel_tol=1e-9)
 
 
 def test_run_refuses_the_none_law(tmp_path):

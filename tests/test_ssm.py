@@ -8,6 +8,7 @@ S_s = v_r T_s / 2 (the braking model's linear ramp) and T_s = stop_time * delta.
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -46,6 +47,9 @@ def test_defaults_are_the_standards():
     assert config.human_speed == 1.6  # ISO/TS 15066 5.5.4, ISO 13855 walking speed
     assert config.intrusion_distance == 0.85  # ISO 13855 reach-through
     assert config.sensor_uncertainty == 0.0 and config.robot_uncertainty == 0.0
+    assert config.restart_delay == 0.0  # the standard has no restart rule
+    with pytest.raises(ValueError, match="restart_delay"):
+        SsmConfig(restart_delay=-0.1).validate()
 
 
 def test_approaching_robot_hand_computed():

@@ -62,16 +62,23 @@ class SsmConfig:
     tracker is exact; set it to your tracker's measured error.
     ``robot_uncertainty`` (Z_r): the robot's position uncertainty, e.g. its position
     measurement's accuracy; 0 by default (the simulated robot is exactly on its path).
+    ``restart_delay`` (s): after a stop (delta 0) the robot resumes only when the separation
+    also holds with every reaction time longer by this much (the person approaching for that
+    long more), the rule ``safety.restart_delay`` is for the occupancy law. 0 by default: the
+    standard gives no restart rule, and without one this law stops and goes at the sensor
+    rate where a worker stays near (the measurement ages by a sensor period, T_r grows with
+    it, S_p by v_h times that; `hrc-drake compare` counts the restarts).
     """
 
     human_speed: float = DEFAULT_HUMAN_SPEED
     intrusion_distance: float = DEFAULT_INTRUSION_DISTANCE
     sensor_uncertainty: float = 0.0
     robot_uncertainty: float = 0.0
+    restart_delay: float = 0.0
 
     def validate(self, prefix: str = "safety.ssm") -> None:
         for name in ("human_speed", "intrusion_distance", "sensor_uncertainty",
-                     "robot_uncertainty"):
+                     "robot_uncertainty", "restart_delay"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0.0:
                 raise ValueError(f"{prefix}.{name} must be a finite number >= 0, got {value!r}")

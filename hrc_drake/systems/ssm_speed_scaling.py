@@ -7,9 +7,12 @@ commands the largest delta for which every capsule-keypoint pair keeps the prote
 separation distance S_p of ISO/TS 15066 5.5.4. Its outputs are those of ``SpeedScaling``, so
 the rest of the Diagram does not change.
 
-No hysteresis and no rise limit: the issue asks for a continuous law (delta is continuous in
-the separation, so it does not chatter), and the controller's resume ramp
-(``braking.resume_time``) already smooths a restart.
+No rise limit: the controller's resume ramp (``braking.resume_time``) smooths a restart.
+A restart rule only if ``ssm.restart_delay`` asks for one (off by default, as the standard
+has none). Delta is continuous in the separation, but not in time: T_r grows as the
+measurement ages, so near a worker who stays the law restarts on each new measurement and
+stops again before the next (measured on the suite's ``beside_cell_arms``: 101 restarts in
+30 s, 97 of them back at 0 within 0.1 s; `hrc-drake compare` counts them per run).
 """
 
 import numpy as np
@@ -59,10 +62,12 @@ class SsmSpeedScaling(LeafSystem):
     latency + its measurement's age + ``period``.
 
     Discrete state ``[delta, min_distance, binding segment]``, updated every ``period`` from
-    t = 0, starting at delta 0. ``min_distance``: the smallest separation (keypoint to capsule
-    surface, m; inf with nobody in the cell). ``binding``: the segment of the pair that holds
-    delta below 1, then -1, -1 (a keypoint is neither an occupancy polytope nor a slice), or
-    -1, -1, -1.
+    t = 0, starting at delta 0. After a stop (delta 0 in the state) with
+    ``config.ssm.restart_delay`` > 0, delta stays 0 until the separation also holds with each
+    reaction time longer by that delay. ``min_distance``: the smallest separation (keypoint
+    to capsule surface, m; inf with nobody in the cell). ``binding``: the segment of the pair
+    that holds delta below 1, then -1, -1 (a keypoint is neither an occupancy polytope nor a
+    slice), or -1, -1, -1.
 
     Fail safe: invalid poses, a measurement from the future, an unconnected input, non-finite
     values or any exception give delta = 0. Nobody in the cell gives 1.
@@ -118,7 +123,7 @@ class SsmSpeedScaling(LeafSystem):
         segment = context.get_discrete_state(self._state).GetAtIndex(BINDING_SEGMENT)
         output.SetFromVector([segment, -1.0, -1.0])
 
-    def _scaling(self, context) -> tuple[float, float, int]:
+    def _scaling(self, context, stopped: bool) -> tuple[float, float, int]:
         ports = [self.get_input_port(i) for i in range(3)]
         if not all(port.HasValue(context) for port in ports):
             return 0.0, 0.0, -1
@@ -138,11 +143,18 @@ class SsmSpeedScaling(LeafSystem):
         result = ssm_speed_scaling(r_a, r_b, J_a, J_b, self._radii, v_nominal, keypoints,
                                    reaction, self._stop_time, self._config)
         segment = result.binding[0] if result.binding is not None else -1
+        delay = self._config.restart_delay
+        if stopped and delay > 0.0 and result.delta > 0.0:
+            later = ssm_speed_scaling(r_a, r_b, J_a, J_b, self._radii, v_nominal, keypoints,
+                                      reaction + delay, self._stop_time, self._config)
+            if not later.delta > 0.0:
+                return 0.0, result.min_distance, segment
         return result.delta, result.min_distance, segment
 
     def _update(self, context, discrete_state):
+        stopped = not context.get_discrete_state(self._state).GetAtIndex(DELTA) > 0.0
         try:
-            delta, distance, segment = self._scaling(context)
+            delta, distance, segment = self._scaling(context, stopped)
         except Exception:  # noqa: BLE001 - fail safe: any trouble stops the robot
             delta, distance, segment = 0.0, 0.0, -1
         if not np.isfinite(delta):
