@@ -11,7 +11,7 @@ No rise limit: the controller's resume ramp (``braking.resume_time``) smooths a 
 A restart rule only if ``ssm.restart_delay`` asks for one (off by default, as the standard
 has none). Delta is continuous in the separation, but not in time: T_r grows as the
 measurement ages, so near a worker who stays the law restarts on each new measurement and
-stops again before the next (measured on the suite's ``beside_cell_arms``: 101 restarts in
+stops again before the next (measured on the suite's ``beside_cell_arms``: 100 restarts in
 30 s, 97 of them back at 0 within 0.1 s; `hrc-drake compare` counts them per run).
 """
 
