@@ -76,3 +76,16 @@ def test_scenario_supplies_path_braking_and_port_unless_overridden(capsys):
     args = parse(["--scenario", scenario_file, "--port", "0", "--duration", "0.2"])
     assert simulated.main(args) == 0
     assert "listening on 127.0.0.1:" in capsys.readouterr().out
+
+
+def test_sigterm_stops_it_as_ctrl_c_does():
+    path_file = model_file("scenarios/path_case_study.yaml")
+    command = [sys.executable, "-m", "hrc_drake.cli", "irc5-sim", "--path", str(path_file),
+               "--duration", "30"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    try:
+        assert "listening on 127.0.0.1:" in process.stdout.readline()
+    finally:
+        process.send_signal(signal.SIGTERM)
+        out, _ = process.communicate(timeout=10)
+    assert process.returncode == 0 and "irc5-sim: stopped; 0 connections" in out

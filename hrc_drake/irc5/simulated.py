@@ -22,6 +22,7 @@ import argparse
 import collections
 import csv
 import selectors
+import signal
 import socket
 import sys
 import threading
@@ -457,15 +458,19 @@ def main(args: argparse.Namespace) -> int:
         return 2
     host, port = server.address
     print(f"irc5-sim: listening on {host}:{port} for {config.duration:g} s", flush=True)
+    # Ctrl-C and SIGTERM set a flag that the short waits look at. A KeyboardInterrupt raised
+    # inside Event.wait can leave the event's lock held, and the stop's own wait on it then
+    # never returns: the CLI test's SIGINT hung it until the test's timeout, in three of
+    # today's full-suite runs and never alone.
+    requested = []
+    handlers = {sig: signal.signal(sig, lambda number, _: requested.append(number))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        # Short waits, not one: the main thread must run to raise KeyboardInterrupt, and a
-        # lock wait woken by nothing kept Ctrl-C waiting out the duration (seen twice in the
-        # full test suite, never alone).
-        while not server.wait(0.2):
+        while not requested and not server.wait(0.2):
             pass
-    except KeyboardInterrupt:
-        pass
     finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
         server.stop()
     status = server.status()
     print(
