@@ -95,8 +95,8 @@ class SweepSettings:
     that less 4 vertices per limb (256 by default). 11.25 deg (32 azimuths) against
     15 deg (24), measured (``bench_occupancy.py --tightness 200``): every limb's mean
     overshoot lower at every horizon 0.1-0.6 s, the forearms' 0.136-0.155 -> 0.098-0.111
-    m at 0.1 s and at most 0.115 m anywhere; one update of 13 slices 9-16 % more CPU
-    (p50 3.05 -> 3.55 and 2.95 -> 3.22 ms, alternated), the control step unchanged
+    m at 0.1 s and at most 0.115 m anywhere; one update of 13 slices 10-30 % more CPU
+    (p50 2.95-3.08 against 3.22-4.03 ms, four alternations), the control step unchanged
     (``bench_control_step.py --sweep``); 10 deg (36) is tighter from 0.2 s on but costs
     20-60 % more. The unicycle's final heading is
     split into parts of at most ``turn_cell`` (rad), each with the walk it allows
