@@ -460,8 +460,8 @@ def main(args: argparse.Namespace) -> int:
     print(f"irc5-sim: listening on {host}:{port} for {config.duration:g} s", flush=True)
     # Ctrl-C and SIGTERM set a flag that the short waits look at. A KeyboardInterrupt raised
     # inside Event.wait can leave the event's lock held, and the stop's own wait on it then
-    # never returns: the CLI test's SIGINT hung it until the test's timeout, in three of
-    # today's full-suite runs and never alone.
+    # never returns: the CLI test's SIGINT hung it until the test's timeout in full
+    # test-suite runs (three in a row), never when run alone.
     requested = []
     handlers = {sig: signal.signal(sig, lambda number, _: requested.append(number))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
