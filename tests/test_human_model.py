@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from physical_arm import shoulder_angles, shoulder_rotation, step, swing_and_spin
 
 from hrc_drake.human import KEYPOINTS, LIMBS, BodyDimensions, HumanLimits, HumanModel
 from hrc_drake.human.limits import (
@@ -16,6 +17,7 @@ from hrc_drake.human.limits import (
     is_admissible,
     project_to_limits,
     reachable_intervals,
+    shoulder_reach,
 )
 
 MODEL = HumanModel()
@@ -311,6 +313,52 @@ def test_joint_at_its_limit_does_not_move_past_it():
     intervals = reachable_intervals(p, 0.2, MODEL.limits)  # short of a4's lower limit too
     assert intervals[7, 1] == pytest.approx(np.pi)
     assert intervals[7, 0] == pytest.approx(np.pi - 0.2 * MODEL.limits.alpha_rate_max[3])
+
+
+@settings(deadline=None, max_examples=80)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    alpha2=st.floats(-1.2, 2.9),
+    horizon=st.floats(0.0, 0.3),
+    mirror=st.sampled_from([1.0, -1.0]),
+    bang=st.booleans(),
+)
+def test_shoulder_reach_bounds_the_angles_of_any_physical_swing(seed, alpha2, horizon, mirror,
+                                                                bang):
+    """A humerus swung and spun within the rates, in any direction (rotation matrices, not
+    Euler rates), keeps a1, a2, a3 within shoulder_reach's travel at every moment."""
+    rng = np.random.default_rng(seed)
+    swing_rate, spin_rate = MODEL.limits.alpha_rate_max[0], MODEL.limits.alpha_rate_max[2]
+    start = np.array([rng.uniform(-0.5, 3.0), alpha2, rng.uniform(-2.0, 2.0)])
+    velocities = swing_and_spin(rng, swing_rate, spin_rate, 3, bang)
+    switches = np.sort(rng.uniform(0.0, horizon, 2))
+    steps = 60
+    dt = horizon / steps
+    rotation, angles = shoulder_rotation(start, mirror), start.copy()
+    for index in range(1, steps + 1):
+        rotation = step(rotation, velocities[np.searchsorted(switches, (index - 0.5) * dt)], dt)
+        angles = shoulder_angles(rotation, mirror, angles)
+        along, twist = shoulder_reach(alpha2, swing_rate * index * dt, spin_rate * index * dt)
+        moved = np.abs(angles - start)
+        assert moved[0] <= along + 1e-9
+        assert moved[1] <= swing_rate * index * dt + 1e-9
+        assert moved[2] <= twist + 1e-9
+
+
+def test_near_the_singular_pose_a_sideways_swing_needs_more_than_the_a1_rate():
+    """Why shoulder_reach exists: with the arm near forward horizontal (a2 = 85 deg), a swing
+    across at the humerus's rate moves a1 many times faster; a1 rate * t would miss it."""
+    swing_rate = MODEL.limits.alpha_rate_max[0]
+    start = np.radians([90.0, 85.0, 0.0])
+    rotation = step(shoulder_rotation(start, 1.0), np.array([swing_rate, 0.0, 0.0]), 0.01)
+    moved = np.abs(shoulder_angles(rotation, 1.0, start) - start)
+    assert moved[0] > 5.0 * swing_rate * 0.01
+    along, twist = shoulder_reach(start[1], swing_rate * 0.01, 0.0)
+    assert moved[0] <= along and moved[2] <= twist
+    # at the pole itself a1 and a3 are unbounded; at a2 = 0 a1 moves at the swing rate
+    assert shoulder_reach(np.pi / 2, 0.01, 0.0) == (np.inf, np.inf)
+    along, twist = shoulder_reach(0.0, 0.3, 0.2)
+    assert along == pytest.approx(0.3) and 0.2 < twist < 0.2 + 0.3 * np.tan(0.3)
 
 
 def test_measured_value_outside_limits_stays_in_its_interval():

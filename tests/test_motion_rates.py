@@ -116,9 +116,9 @@ def test_exceeded_names_every_figure_above_the_model():
     limits = HumanLimits(v_max=1.0, omega_max=2.0, rho_rate_max=0.5,
                          alpha_rate_max=[3.0, 2.0, 1.0, 4.0])
     allowed = model_limits(limits)
-    assert allowed.humerus_swing == 2.0  # the slower of a1 and a2
+    assert allowed.humerus_swing == 3.0  # the faster of a1, a2: any direction (shoulder_reach)
     assert math.isnan(allowed.wrist_speed)
-    measured = MotionRates(1.2, 1.0, 0.5, 2.1, 0.9, 4.5, 7.0)
+    measured = MotionRates(1.2, 1.0, 0.5, 3.1, 0.9, 4.5, 7.0)
     assert exceeded(measured, limits) == ["pelvis_speed", "humerus_swing", "elbow_rate"]
     assert measured.largest(MotionRates(*[np.nan] * 7)) == measured
 

@@ -5,11 +5,14 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from physical_arm import shoulder_angles, shoulder_rotation
+from scipy.spatial.transform import Rotation
 
 from hrc_drake.human import HumanModel
-from hrc_drake.human.limits import project_arm_deg
+from hrc_drake.human.limits import arm_violation_deg, project_arm_deg
 from hrc_drake.human.reach import (
     BASE_PARAMETERS,
+    SWING_STEP,
     MotionSpace,
     limb_vertices_batch,
     support_lower_bounds,
@@ -57,16 +60,48 @@ def test_every_valid_motion_is_admissible_and_reached_in_time(seed, horizon, bas
     q, valid = space.poses(u)
     assert valid.any()
     rates = MODEL.limits.rates()
+    swings = {offset: u[:, column + 4] > 0.5 for offset, column in ((4, 1), (8, 6))}
+    if horizon <= 0.2:
+        assert any(np.any(valid & swinging) for swinging in swings.values())
     for row in np.flatnonzero(valid):
         target = q[row]
         assert MODEL.is_admissible(target)
-        # Every body joint within its rate limit of the measurement ...
-        assert np.all(np.abs(target[3:] - p[3:]) <= rates[3:] * horizon + 1e-9)
+        line = p.copy()
+        for offset, swinging in swings.items():
+            if swinging[row]:
+                # The humerus swung and spun within the rates, the arm inside its limits at
+                # the points checked (read here on the branch the motion follows, in steps of
+                # 1/200; between the points a limit may be passed).
+                mirror = 1.0 if offset == 4 else -1.0
+                initial = shoulder_rotation(p[offset:offset + 3], mirror)
+                turn = Rotation.from_matrix(
+                    initial.T @ shoulder_rotation(target[offset:offset + 3], mirror))
+                column = 1 if offset == 4 else 6
+                bearing, size = 2 * np.pi * u[row, column], u[row, column + 1]
+                spin = (2 * u[row, column + 2] - 1) * rates[offset + 2] * horizon
+                swing = size * max(rates[offset], rates[offset + 1]) * horizon
+                expected = Rotation.from_rotvec([swing * np.cos(bearing),
+                                                 swing * np.sin(bearing), spin])
+                assert (turn.inv() * expected).magnitude() < 1e-7
+                largest = np.hypot(max(rates[offset], rates[offset + 1]), rates[offset + 2])
+                checks = max(1, int(np.ceil(largest * horizon / SWING_STEP)))
+                angles = p[offset:offset + 3].copy()
+                for step in range(1, 201):
+                    t = step / 200
+                    rotation = initial @ Rotation.from_rotvec(t * expected.as_rotvec()).as_matrix()
+                    angles = shoulder_angles(rotation, mirror, angles)
+                    elbow = p[offset + 3] + t * (target[offset + 3] - p[offset + 3])
+                    if (step * checks) % 200 == 0 or step == 200:
+                        assert arm_violation_deg(np.degrees([*angles, elbow])) <= 1e-6
+                np.testing.assert_allclose(angles, target[offset:offset + 3], atol=1e-6)
+                line[offset:offset + 4] = target[offset:offset + 4]
+        # Every other body joint within its rate limit of the measurement ...
+        assert np.all(np.abs(target[3:] - line[3:]) <= rates[3:] * horizon + 1e-9)
         # ... and the straight line there admissible all along (dense check).
         for t in np.linspace(0.0, 1.0, 101):
-            assert MODEL.is_admissible(p + t * (target - p), tolerance=1e-7)
+            assert MODEL.is_admissible(line + t * (target - line), tolerance=1e-7)
         if base_model == "unicycle":
-            reached = simulated_base(p, u[row, 9:], horizon)
+            reached = simulated_base(p, u[row, 11:], horizon)
             np.testing.assert_allclose(target[:3], reached, atol=1e-5)
         else:
             assert np.hypot(*(target[:2] - p[:2])) <= MODEL.limits.v_max * horizon + 1e-12
@@ -104,10 +139,10 @@ def test_search_beats_its_own_samples_and_reports_valid_motions():
 
 def test_parameters_per_limb():
     space = MotionSpace(MODEL, admissible(np.random.default_rng(4)), 0.2)
-    base = list(range(9, 9 + BASE_PARAMETERS["unicycle"]))
+    base = list(range(11, 11 + BASE_PARAMETERS["unicycle"]))
     assert space.limb_parameters("lower_body").tolist() == base
     assert space.limb_parameters("head").tolist() == [0, *base]
-    assert space.limb_parameters("forearm_right").tolist() == [0, 1, 2, 3, 4, *base]
-    assert space.limb_parameters("upper_arm_left").tolist() == [0, 5, 6, 7, 8, *base]
+    assert space.limb_parameters("forearm_right").tolist() == [0, 1, 2, 3, 4, 5, *base]
+    assert space.limb_parameters("upper_arm_left").tolist() == [0, 6, 7, 8, 9, 10, *base]
     with pytest.raises(KeyError):
         MotionSpace(MODEL, np.zeros(12), 0.2, "teleport").size  # noqa: B018

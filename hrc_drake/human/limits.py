@@ -45,7 +45,11 @@ at most ``rate * horizon`` either way, limited by its joint limits; a coupled
 bound is taken at its most permissive value over the intervals of the DOFs it
 depends on, so the box of intervals contains every configuration reachable
 within the horizon. A measured value outside the limits (a noisy fit) stays
-inside its interval: the limits never cut the measured body away.
+inside its interval: the limits never cut the measured body away. The shoulder's
+a1 and a3 move further where the humerus is near horizontal forward
+(:func:`shoulder_reach`): the arm rates are what real humeri swing and spin, in
+any direction, and near that singular pose such a swing turns a1 and a3 faster
+than any fixed rate.
 """
 
 import math
@@ -153,6 +157,43 @@ def rotation_bounds(x, y, arm):
     return low, high
 
 
+SHOULDER_CELLS = 16
+"""Cells of the grid on which :func:`shoulder_reach` bounds a3's travel from above."""
+
+
+@njit(cache=True)
+def shoulder_reach(alpha2, swing, spin):
+    """How far a1 and a3 (rad) move while the humerus's direction turns by at most ``swing``
+    and the humerus spins about itself by at most ``spin`` (rad), starting at a2 = ``alpha2``.
+
+    Why: the shoulder's Euler angles are singular at a2 = +-90 deg (the arm horizontal,
+    forward or back), where a1's axis lies along the humerus. There no a1 rate bounds a
+    real swing, which is what the clips measure (``alpha_rate_max``), so the reachable
+    intervals widen a1 and a3 by what such a swing needs. The humerus's direction is
+    ``(sin a2, -cos a2 sin a1, -cos a2 cos a1)`` (a1 its longitude about the forward axis,
+    latitude ``lat = asin |sin a2|``); its swing rate is ``hypot(a2', cos a2 a1')`` and its
+    spin ``-(a1' sin a2 + a3')``. Within ``swing`` of its start the direction stays in a
+    spherical cap, whose longitudes span exactly ``asin(sin swing / cos lat)`` either way,
+    or every longitude (inf) if the cap holds the pole. a3 moves by at most ``spin`` plus the
+    integral of ``|a1'| |sin a2|``: a longitude arc of at most ``sqrt(swing^2 - x^2)`` after
+    ``x`` of latitude travel (Minkowski), times ``tan`` of the highest latitude reached
+    ``lat + x``, maximised over x, bounded from above on :data:`SHOULDER_CELLS` cells (each
+    cell's first factor at its start, its second at its end).
+    """
+    latitude = np.arcsin(min(abs(np.sin(alpha2)), 1.0))
+    if swing >= 0.5 * np.pi - latitude:
+        return np.inf, np.inf
+    if swing <= 0.0:
+        return 0.0, spin
+    along = np.arcsin(min(np.sin(swing) / np.cos(latitude), 1.0))
+    twist = 0.0
+    for cell in range(SHOULDER_CELLS):
+        start = swing * cell / SHOULDER_CELLS
+        end = swing * (cell + 1) / SHOULDER_CELLS
+        twist = max(twist, np.sqrt(swing * swing - start * start) * np.tan(latitude + end))
+    return along, spin + twist
+
+
 RECORDED_MARGIN_DEG = 8.0
 """deg: the margin of the ``recorded`` arm limits past the measured poses, the fit's
 angular uncertainty: the angle the arm keypoints' RMS error of the fit without limits
@@ -220,9 +261,12 @@ class HumanLimits:
       rates``). The humerus swung at 9.13 rad/s (``cmu_14_07_reach.bvh``, the arms
       dropping from over the head), which a1 and a2 must each reach, since with the arm
       hanging their axes are both across it and the model swings it at one's rate along
-      each; the elbow's included angle changed at 5.86 rad/s (the same drop; the turn's
-      right elbow 4.98); the humerus spun about itself at 4.73 rad/s where the elbow was
-      bent (measured in the world, so it holds any trunk turn too: an upper bound for a3).
+      each; the model swings the humerus at the faster of the two in any direction and
+      spins it at a3's rate (:func:`shoulder_reach`: near forward horizontal, where a1's
+      axis lies along the humerus, that moves a1 and a3 faster); the elbow's included
+      angle changed at 5.86 rad/s (the same drop; the turn's right elbow 4.98); the
+      humerus spun about itself at 4.73 rad/s where the elbow was bent (measured in the
+      world, so it holds any trunk turn too: an upper bound for a3).
       Four clips are a floor, not a bound: measure your own people with ``hrc-drake
       rates``. Until session 10 they were [3.5, 3.5, 3.5, 4.0], from no source; the suite
       measured the same to 0.1 % (each slow-down starts bound by the last slice, where
@@ -355,15 +399,17 @@ def _arm_intervals(alpha: list, reach: list, arm: ArmLimits) -> list:
     Plain floats: this runs per body per update, and numpy scalars cost 10x more.
     """
     rad, deg = math.radians, math.degrees
-    a1 = _bounded_interval(alpha[0], reach[0], *map(rad, arm.alpha1))
+    swing = max(reach[0], reach[1])
+    along, twist = shoulder_reach(alpha[1], swing, reach[2])
+    a1 = _bounded_interval(alpha[0], along, *map(rad, arm.alpha1))
     # (15b) is linear in a1: its loosest bounds over [a1] are at the ends.
     bounds2 = [arm.alpha2_bounds_deg(deg(a)) for a in a1]
-    a2 = _bounded_interval(alpha[1], reach[1], rad(min(b[0] for b in bounds2)),
+    a2 = _bounded_interval(alpha[1], swing, rad(min(b[0] for b in bounds2)),
                            rad(max(b[1] for b in bounds2)))
     # (15c) is bilinear in (a1, a2): its extremes over the box are at the corners (with
     # either sign of a3 too: the extremes of the larger of two bilinear bounds).
     bounds3 = [arm.alpha3_bounds_deg(deg(x), deg(y)) for x in a1 for y in a2]
-    a3 = _bounded_interval(alpha[2], reach[2], rad(min(b[0] for b in bounds3)),
+    a3 = _bounded_interval(alpha[2], twist, rad(min(b[0] for b in bounds3)),
                            rad(max(b[1] for b in bounds3)))
     a4 = _bounded_interval(alpha[3], reach[3], *map(rad, arm.alpha4))
     return [a1, a2, a3, a4]
@@ -374,8 +420,8 @@ def reachable_intervals(p, horizon: float, limits: HumanLimits) -> np.ndarray:
 
     Rows x and y are ``p -/+ v_max * horizon`` (the base polygon is what the
     occupancy uses for the position); theta is unlimited; rho and the arms are
-    limited by ``limits.arm`` and (16) conservatively (module docstring). Every interval
-    contains the measured value.
+    limited by ``limits.arm`` and (16) conservatively, a1 and a3 moving by
+    :func:`shoulder_reach` (module docstring). Every interval contains the measured value.
     """
     p = check_configuration(p)
     if not np.isfinite(horizon) or horizon < 0.0:

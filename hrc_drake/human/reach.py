@@ -18,6 +18,18 @@ admissible and reachable within the horizon by construction:
   target's (a1, a2) (the model's arm limits, ``limits.arm``), each also within
   its rate reach; a target whose (15c) interval is empty, or whose line leaves
   (15c) on the way (:func:`_line_stays_in_15c`), is refused;
+- or (each arm's fifth parameter above 1/2) the humerus swings and spins
+  as a real one does: a constant angular velocity in the upper arm's frame, its
+  swing across the humerus (bearing and size: the first two parameters) at most
+  the faster of the a1, a2 rates, its spin about it (the third) at most a3's,
+  the elbow on a straight line as above; refused if, at points along the way at
+  most :data:`SWING_STEP` of rotation apart, the arm is outside its limits (read on
+  the branch of the shoulder's angles the motion follows; between two points it
+  may pass a limit, by a few degrees where the angles move faster than the
+  rotation) or within :data:`POLE_GAP` of a2 = +-90 deg,
+  where that branch is ill-defined. Near forward horizontal this
+  reaches what no straight line in (a1, a2, a3) within the rates does
+  (:func:`hrc_drake.human.limits.shoulder_reach`);
 - the base (``unicycle``): three pieces of constant ``0 <= v <= v_max``,
   ``|omega| <= omega_max`` whose durations add up to the horizon, integrated
   exactly (turn on the spot, arcs, straight walks); ``omnidirectional``: a
@@ -28,9 +40,11 @@ People may rest at any time, so a pose reachable at the horizon is reachable
 by it: the bound covers the whole interval ``[0, horizon]``.
 """
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from hrc_drake.human.limits import (
     ARM_OFFSETS,
@@ -42,7 +56,12 @@ from hrc_drake.human.model import HumanModel
 BASE_PARAMETERS = {"unicycle": 8, "omnidirectional": 3}
 """Parameters of the base motion per base model (see the module docstring)."""
 
-_ARM_PARAMETERS = 4
+SWING_STEP = np.radians(5.0)
+"""The largest rotation between two points of a swing at which its arm is checked."""
+POLE_GAP = np.radians(5.0)
+"""How near a2 = +-90 deg (the shoulder's singular pose) a swing may come."""
+
+_ARM_PARAMETERS = 5  # a1..a4, then straight line (<= 1/2) or swing
 _BODY_PARAMETERS = 1 + 2 * _ARM_PARAMETERS  # rho, then both arms
 
 
@@ -67,6 +86,31 @@ def _rotate_batch(points: np.ndarray, axis: int, angles: np.ndarray) -> None:
     pi, pj = points[:, :, i].copy(), points[:, :, j]
     points[:, :, i] = c * pi - s * pj
     points[:, :, j] = s * pi + c * pj
+
+
+def _shoulder_angles(euler: np.ndarray, mirror: float, previous: np.ndarray) -> np.ndarray:
+    """(a1, a2, a3) (n, 3) of shoulder rotations given as intrinsic XYZ angles ``euler``
+    (n, 3) (the model's ``Rx(-m a1) Ry(-a2) Rz(m a3)``) on the branch nearest ``previous``
+    (n, 3), unwrapped: read at small steps, a motion stays on its branch."""
+    x, y, z = euler.T
+    first = np.column_stack([-mirror * x, -y, mirror * z])
+    second = np.column_stack([first[:, 0] + np.pi, np.pi - first[:, 1], first[:, 2] + np.pi])
+    branches = [previous + (b - previous + np.pi) % (2.0 * np.pi) - np.pi for b in (first, second)]
+    nearer = np.abs(branches[0] - previous).sum(axis=1) <= np.abs(branches[1] - previous).sum(
+        axis=1)
+    return np.where(nearer[:, None], branches[0], branches[1])
+
+
+def _inside(arm_deg: np.ndarray, arm) -> np.ndarray:
+    """Whether each arm (n, 4) (deg) lies within ``arm``'s limits (to 1e-7 deg)."""
+    a1, a2, a3, a4 = arm_deg.T
+    lo2, hi2 = arm.alpha2_bounds_deg(a1)
+    lo3, hi3 = arm.alpha3_bounds_deg(a1, a2)
+    tolerance = 1e-7
+    return ((arm.alpha1[0] - tolerance <= a1) & (a1 <= arm.alpha1[1] + tolerance)
+            & (lo2 - tolerance <= a2) & (a2 <= hi2 + tolerance)
+            & (lo3 - tolerance <= a3) & (a3 <= hi3 + tolerance)
+            & (arm.alpha4[0] - tolerance <= a4) & (a4 <= arm.alpha4[1] + tolerance))
 
 
 def _quadratic_minimum(m0, mh, m1):
@@ -111,7 +155,8 @@ def _line_stays_in_15c(start_deg: np.ndarray, end_deg: np.ndarray, arm) -> np.nd
 class MotionSpace:
     """Admissible motions from ``p`` over ``[0, horizon]`` as the unit cube (module docstring).
 
-    Parameters: rho, a1..a4 right, a1..a4 left, then the base's
+    Parameters: rho, a1..a4 and the kind of motion for the right arm, then the left,
+    then the base's
     (:data:`BASE_PARAMETERS`). :meth:`poses` maps a batch of points of the cube
     to the configurations reached at the horizon and whether each is valid.
     """
@@ -131,9 +176,9 @@ class MotionSpace:
         if limb == "lower_body":
             return base
         body = [0]
-        for side, offset in ARM_OFFSETS.items():
+        for index, side in enumerate(ARM_OFFSETS):
             if limb.endswith(side):
-                first = 1 + (offset - ARM_OFFSETS["right"])
+                first = 1 + index * _ARM_PARAMETERS
                 body += list(range(first, first + _ARM_PARAMETERS))
         return np.concatenate([body, base]).astype(np.int64)
 
@@ -147,8 +192,8 @@ class MotionSpace:
         valid = np.ones(u.shape[0], dtype=bool)
         q[:, RHO] = intervals[RHO, 0] + u[:, 0] * (intervals[RHO, 1] - intervals[RHO, 0])
         arm = self.model.limits.arm
-        for offset in ARM_OFFSETS.values():
-            column = 1 + offset - ARM_OFFSETS["right"]
+        for index, (side, offset) in enumerate(ARM_OFFSETS.items()):
+            column = 1 + index * _ARM_PARAMETERS
             start = np.degrees(p[offset : offset + 4])
             width = np.degrees(reach[offset : offset + 4])
             lo1 = max(start[0] - width[0], arm.alpha1[0])
@@ -164,12 +209,48 @@ class MotionSpace:
             hi4 = min(start[3] + width[3], arm.alpha4[1])
             a4 = lo4 + u[:, column + 3] * (hi4 - lo4)
             target = np.column_stack([a1, a2, a3, a4])
-            valid &= (hi1 >= lo1) & (hi2 >= lo2) & (hi3 >= lo3) & (hi4 >= lo4)
-            valid &= _line_stays_in_15c(np.broadcast_to(start[:3], (u.shape[0], 3)),
-                                        target[:, :3], arm)
+            line = (hi1 >= lo1) & (hi2 >= lo2) & (hi3 >= lo3) & (hi4 >= lo4)
+            line &= _line_stays_in_15c(np.broadcast_to(start[:3], (u.shape[0], 3)),
+                                       target[:, :3], arm)
+            swinging = u[:, column + 4] > 0.5
+            swung, kept = self._swing(side, u[swinging, column : column + 3], a4[swinging])
+            target[swinging] = swung
+            valid &= np.where(swinging, True, line)
+            valid[swinging] &= kept
             q[:, offset : offset + 4] = np.radians(target)
         q[:, :3] = self._base(p, u[:, _BODY_PARAMETERS:])
         return q, valid
+
+    def _swing(self, side: str, u: np.ndarray, a4_deg: np.ndarray):
+        """The shoulder angles (n, 4) (deg) a swing ``u`` (n, 3) reaches, the elbow going to
+        ``a4_deg`` (n,), and whether the arm stays within its limits (module docstring)."""
+        offset, mirror = ARM_OFFSETS[side], 1.0 if side == "right" else -1.0
+        rates, arm = self.model.limits.rates(), self.model.limits.arm
+        start = check_configuration(self.p)[offset : offset + 4]
+        swing = max(rates[offset], rates[offset + 1]) * self.horizon * u[:, 1]
+        bearing = 2.0 * np.pi * u[:, 0]
+        spin = rates[offset + 2] * self.horizon * (2.0 * u[:, 2] - 1.0)
+        turn = np.column_stack([swing * np.cos(bearing), swing * np.sin(bearing), spin])
+        initial = Rotation.from_euler(
+            "XYZ", [-mirror * start[0], -start[1], mirror * start[2]])
+        angles = np.broadcast_to(start[:3], (u.shape[0], 3))
+        kept = np.ones(u.shape[0], dtype=bool)
+        if u.shape[0] == 0:
+            return np.empty((0, 4)), kept
+        largest = np.hypot(max(rates[offset], rates[offset + 1]), rates[offset + 2]) * self.horizon
+        checks = max(1, int(np.ceil(largest / SWING_STEP)))  # the same for every batch
+        fractions = np.arange(1, checks + 1) / checks
+        # every point of every swing in one call: scipy's batch, not a Python loop of them
+        along = initial * Rotation.from_rotvec((fractions[:, None, None] * turn).reshape(-1, 3))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # gimbal lock: any split of a1/a3 serves
+            euler = along.as_euler("XYZ").reshape(checks, u.shape[0], 3)
+        for fraction, read in zip(fractions, euler, strict=True):
+            angles = _shoulder_angles(read, mirror, angles)
+            elbow = start[3] + fraction * (np.radians(a4_deg) - start[3])
+            kept &= _inside(np.degrees(np.column_stack([angles, elbow])), arm)
+            kept &= np.abs(np.cos(angles[:, 1])) >= np.sin(POLE_GAP)
+        return np.degrees(np.column_stack([angles, np.radians(a4_deg)])), kept
 
     def _base(self, p: np.ndarray, u: np.ndarray) -> np.ndarray:
         limits, horizon = self.model.limits, self.horizon

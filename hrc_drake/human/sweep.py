@@ -16,7 +16,7 @@ in ``counts`` (L,), so a whole batch of limbs is one call.
 import numpy as np
 from numba import njit
 
-from hrc_drake.human.limits import rotation_bounds
+from hrc_drake.human.limits import rotation_bounds, shoulder_reach
 
 #: Relative outward rounding of supports before vertices are solved from them (the
 #: solve's rounding must never cut the set).
@@ -1088,7 +1088,8 @@ def reachable_intervals_batch(p, horizons, rates, arm, out) -> None:
 
     The same arithmetic (eq. 17 within the arm limits ``arm``, the (7, 4) array of
     :meth:`limits.ArmLimits.kernel_arrays`, and (16), each coupled bound at its most
-    permissive over the intervals it depends on), compiled: the prediction needs
+    permissive over the intervals it depends on, a1 and a3 moving by
+    :func:`limits.shoulder_reach`), compiled: the prediction needs
     it for every slice of every body at each update.
     """
     deg, rad = 180.0 / np.pi, np.pi / 180.0
@@ -1099,18 +1100,20 @@ def reachable_intervals_batch(p, horizons, rates, arm, out) -> None:
             out[k, i, 1] = p[i] + rates[i] * t
         out[k, 3, 0], out[k, 3, 1] = _bounded(p[3], rates[3] * t, -30.0 * rad, 90.0 * rad)
         for offset in (4, 8):
-            a1 = _bounded(p[offset], rates[offset] * t, arm[0, 0] * rad, arm[0, 1] * rad)
+            swing = max(rates[offset], rates[offset + 1]) * t
+            along, twist = shoulder_reach(p[offset + 1], swing, rates[offset + 2] * t)
+            a1 = _bounded(p[offset], along, arm[0, 0] * rad, arm[0, 1] * rad)
             x0, x1 = a1[0] * deg, a1[1] * deg
             low2 = min(arm[2, 0] + arm[2, 1] * x0, arm[2, 0] + arm[2, 1] * x1)
             high2 = max(arm[3, 0] + arm[3, 1] * x0, arm[3, 0] + arm[3, 1] * x1)
-            a2 = _bounded(p[offset + 1], rates[offset + 1] * t, low2 * rad, high2 * rad)
+            a2 = _bounded(p[offset + 1], swing, low2 * rad, high2 * rad)
             low3, high3 = np.inf, -np.inf
             for x in (x0, x1):
                 for y in (a2[0] * deg, a2[1] * deg):
                     low, high = rotation_bounds(x, y, arm)
                     low3 = min(low3, low)
                     high3 = max(high3, high)
-            a3 = _bounded(p[offset + 2], rates[offset + 2] * t, low3 * rad, high3 * rad)
+            a3 = _bounded(p[offset + 2], twist, low3 * rad, high3 * rad)
             a4 = _bounded(p[offset + 3], rates[offset + 3] * t, arm[1, 0] * rad, arm[1, 1] * rad)
             for j, pair in enumerate((a1, a2, a3, a4)):
                 out[k, offset + j, 0], out[k, offset + j, 1] = pair

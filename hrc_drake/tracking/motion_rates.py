@@ -11,9 +11,10 @@ of about 0.1 s, and take each figure's largest over the recording:
   with its heading, so it bounds ``omega_max``;
 - ``trunk_lean_rate`` (rad/s): the angle of pelvis (the hips' midpoint) to neck from the
   vertical; bounds ``rho_rate_max``;
-- ``humerus_swing`` (rad/s): the angle the shoulder-to-elbow direction turns; with the arm
-  hanging the axes of a1 and a2 are both across the humerus and the model swings it at one's
-  rate along each, so it bounds the slower of ``alpha_rate_max[0:2]``;
+- ``humerus_swing`` (rad/s): the angle the shoulder-to-elbow direction turns; the model
+  swings the humerus at the faster of ``alpha_rate_max[0:2]`` in any direction (its reachable
+  intervals widen a1 and a3 by what that needs, ``hrc_drake.human.limits.shoulder_reach``),
+  so it bounds that;
 - ``humerus_spin`` (rad/s): the humerus's rotation about itself, seen from the forearm
   where the elbow is bent (included angle under 150 deg), in the world frame (so it holds any
   trunk turn too: an upper bound for ``alpha_rate_max[2]``);
@@ -151,7 +152,7 @@ def model_limits(limits: HumanLimits) -> MotionRates:
     """What the model allows for each figure (NaN for the wrist: no single limit bounds it)."""
     a1, a2, a3, a4 = (float(value) for value in limits.alpha_rate_max)
     return MotionRates(float(limits.v_max), float(limits.omega_max), float(limits.rho_rate_max),
-                       min(a1, a2), a3, a4, float("nan"))
+                       max(a1, a2), a3, a4, float("nan"))
 
 
 def exceeded(measured: MotionRates, limits: HumanLimits) -> list[str]:
