@@ -26,10 +26,9 @@ admissible and reachable within the horizon by construction:
   most :data:`SWING_STEP` of rotation apart, the arm is outside its limits (read on
   the branch of the shoulder's angles the motion follows; between two points it
   may pass a limit, by a few degrees where the angles move faster than the
-  rotation) or within :data:`POLE_GAP` of a2 = +-90 deg,
-  where that branch is ill-defined. Near forward horizontal this
-  reaches what no straight line in (a1, a2, a3) within the rates does
-  (:func:`hrc_drake.human.limits.shoulder_reach`);
+  rotation) or within :data:`POLE_GAP` of a2 = +-90 deg, where that branch is
+  ill-defined. Near forward horizontal this reaches what no straight line in
+  (a1, a2, a3) within the rates does (:func:`hrc_drake.human.limits.shoulder_reach`);
 - the base (``unicycle``): three pieces of constant ``0 <= v <= v_max``,
   ``|omega| <= omega_max`` whose durations add up to the horizon, integrated
   exactly (turn on the spot, arcs, straight walks); ``omnidirectional``: a
