@@ -448,8 +448,8 @@ def test_forearms_at_a_short_horizon_stay_near_the_reachable_set():
     raised (the case that was loosest). Item 4 asks 0.15 m; with the Euler-rate arm it was
     0.124 and 0.121 m. Swung as real humeri swing (shoulder_reach), the right arm, 19 deg
     from the shoulder's singular pose, spans a1 and a3 whole at 0.1 s and the left one's a3
-    doubles: 0.212 and 0.151 m, which these bounds hold. The old 15 deg ring grid fails them
-    (0.258 and 0.190 m)."""
+    doubles: 0.215 and 0.150 m, which these bounds hold. The old 15 deg ring grid fails them
+    (0.261 and 0.188 m)."""
     p = project_to_limits(np.array([-0.08, -1.36, -1.3, 1.1, 1.11, 1.91, 1.23, 0.63, 0.09,
                                     -0.16, -0.92, 2.75]), MODEL.limits.arm)
     directions = lattice_directions(100)

@@ -181,6 +181,10 @@ class MotionSpace:
                 body += list(range(first, first + _ARM_PARAMETERS))
         return np.concatenate([body, base]).astype(np.int64)
 
+    def kind_parameters(self) -> np.ndarray:
+        """Indices of the arms' kind of motion (straight line or swing)."""
+        return 1 + np.arange(len(ARM_OFFSETS)) * _ARM_PARAMETERS + _ARM_PARAMETERS - 1
+
     def poses(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Configurations (n, 12) reached at the horizon by motions ``u`` (n, size), valid (n,)."""
         u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
@@ -295,10 +299,12 @@ def support_lower_bounds(
     """Per direction (k, 3), the largest support of ``limb`` found over reachable motions.
 
     ``samples`` random motions (each parameter at an end of its range a third
-    of the time) seed a coordinate ascent per direction from its ``starts``
-    best, ``sweeps`` rounds of trial steps halving from a quarter of each
-    range. Returns the supports (k,) and the motions (k, size) that reach them
-    (all valid; :meth:`MotionSpace.poses` maps them to configurations).
+    of the time; the arms move on straight lines in the first half, swing in the
+    second) seed a coordinate ascent per direction from its ``starts`` best,
+    ``sweeps`` rounds of trial steps halving from a quarter of each range (the
+    kind of motion kept: a step across it changes what the others mean). Returns
+    the supports (k,) and the motions (k, size) that reach them (all valid;
+    :meth:`MotionSpace.poses` maps them to configurations).
     """
     rng = np.random.default_rng(0) if rng is None else rng
     directions = np.asarray(directions, dtype=float)
@@ -314,6 +320,9 @@ def support_lower_bounds(
     draws = rng.uniform(size=(samples, free.size))
     ends = rng.uniform(size=draws.shape) < 1.0 / 3.0
     seeds[:, free] = np.where(ends, np.round(draws), draws)
+    kinds = np.intersect1d(free, space.kind_parameters())
+    seeds[:, kinds] = (np.arange(samples) >= samples // 2)[:, None]
+    ascended = np.setdiff1d(free, kinds)
     q, valid = space.poses(seeds)
     vertices = limb_vertices_batch(space.model, limb, q)
     table = (vertices @ directions.T).max(axis=1)  # (samples, k)
@@ -327,7 +336,7 @@ def support_lower_bounds(
         value = table[order[start], rows]
         step = 0.25
         for _ in range(sweeps):
-            for j in free:
+            for j in ascended:
                 trials = [np.clip(u[:, j] + step, 0, 1), np.clip(u[:, j] - step, 0, 1),
                           np.zeros(len(rows)), np.ones(len(rows))]
                 for trial in trials:
