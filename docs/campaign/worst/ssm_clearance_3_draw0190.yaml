@@ -35,6 +35,7 @@ safety:
     intrusion_distance: 0.85
     sensor_uncertainty: 0.0
     robot_uncertainty: 0.0
+    restart_delay: 0.0
   zone:
     reach: 0.81
     human_speed: 1.6
