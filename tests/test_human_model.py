@@ -357,6 +357,7 @@ def test_near_the_singular_pose_a_sideways_swing_needs_more_than_the_a1_rate():
     assert moved[0] <= along and moved[2] <= twist
     # at the pole itself a1 and a3 are unbounded; at a2 = 0 a1 moves at the swing rate
     assert shoulder_reach(np.pi / 2, 0.01, 0.0) == (np.inf, np.inf)
+    assert shoulder_reach(np.pi / 2, 0.0, 0.1) == (0.0, 0.1)  # no swing: the pose itself
     along, twist = shoulder_reach(0.0, 0.3, 0.2)
     assert along == pytest.approx(0.3) and 0.2 < twist < 0.2 + 0.3 * np.tan(0.3)
 

@@ -180,11 +180,11 @@ def shoulder_reach(alpha2, swing, spin):
     ``lat + x``, maximised over x, bounded from above on :data:`SHOULDER_CELLS` cells (each
     cell's first factor at its start, its second at its end).
     """
+    if swing <= 0.0:  # the arm keeps its direction, even at the pole
+        return 0.0, spin
     latitude = np.arcsin(min(abs(np.sin(alpha2)), 1.0))
     if swing >= 0.5 * np.pi - latitude:
         return np.inf, np.inf
-    if swing <= 0.0:
-        return 0.0, spin
     along = np.arcsin(min(np.sin(swing) / np.cos(latitude), 1.0))
     twist = 0.0
     for cell in range(SHOULDER_CELLS):
