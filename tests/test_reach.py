@@ -14,6 +14,7 @@ from hrc_drake.human.reach import (
     BASE_PARAMETERS,
     SWING_STEP,
     MotionSpace,
+    _pole_distance,
     limb_vertices_batch,
     support_lower_bounds,
 )
@@ -80,15 +81,14 @@ def test_every_valid_motion_is_admissible_and_reached_in_time(seed, horizon, bas
                 bearing, size = 2 * np.pi * u[row, column], u[row, column + 1]
                 spin = (2 * u[row, column + 2] - 1) * rates[offset + 2] * horizon
                 swing = size * max(rates[offset], rates[offset + 1]) * horizon
-                expected = Rotation.from_rotvec([swing * np.cos(bearing),
-                                                 swing * np.sin(bearing), spin])
-                assert (turn.inv() * expected).magnitude() < 1e-7
+                vector = np.array([swing * np.cos(bearing), swing * np.sin(bearing), spin])
+                assert (turn.inv() * Rotation.from_rotvec(vector)).magnitude() < 1e-7
                 largest = np.hypot(max(rates[offset], rates[offset + 1]), rates[offset + 2])
                 checks = max(1, int(np.ceil(largest * horizon / SWING_STEP)))
                 angles = p[offset:offset + 3].copy()
                 for step in range(1, 201):
                     t = step / 200
-                    rotation = initial @ Rotation.from_rotvec(t * expected.as_rotvec()).as_matrix()
+                    rotation = initial @ Rotation.from_rotvec(t * vector).as_matrix()
                     angles = shoulder_angles(rotation, mirror, angles)
                     elbow = p[offset + 3] + t * (target[offset + 3] - p[offset + 3])
                     if (step * checks) % 200 == 0 or step == 200:
@@ -146,3 +146,16 @@ def test_parameters_per_limb():
     assert space.limb_parameters("upper_arm_left").tolist() == [0, 6, 7, 8, 9, 10, *base]
     with pytest.raises(KeyError):
         MotionSpace(MODEL, np.zeros(12), 0.2, "teleport").size  # noqa: B018
+
+
+def test_pole_distance_is_the_least_along_a_swing():
+    """A swing's closest approach to the shoulder's singular pose, against dense samples."""
+    rng = np.random.default_rng(5)
+    initial = Rotation.from_euler("XYZ", rng.uniform(-3, 3, 3))
+    turns = rng.normal(size=(40, 3)) * rng.uniform(0, 8, (40, 1))
+    exact = _pole_distance(initial, turns)
+    times = np.linspace(0.0, 1.0, 2001)
+    for turn, least in zip(turns, exact, strict=True):
+        humerus = (initial * Rotation.from_rotvec(times[:, None] * turn)).apply([0, 0, -1.0])
+        sampled = np.arccos(np.abs(humerus[:, 0]).max())
+        assert sampled - 2e-3 <= least <= sampled + 1e-9

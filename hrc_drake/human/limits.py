@@ -334,13 +334,13 @@ def check_configuration(p) -> np.ndarray:
 
 
 def arm_violations_deg(alpha_deg, arm: ArmLimits = RECORDED_ARM_LIMITS) -> np.ndarray:
-    """How far (degrees) one arm's (4,) angles lie below and above each bound, (8,):
+    """How far (degrees) an arm's (..., 4) angles lie below and above each bound, (..., 8):
     (15a) low, high, (15b) low, high, (15c) low, high, (15d) low, high; <= 0 inside."""
-    a1, a2, a3, a4 = (float(value) for value in alpha_deg)
+    a1, a2, a3, a4 = np.moveaxis(np.asarray(alpha_deg, dtype=float), -1, 0)
     lo2, hi2 = arm.alpha2_bounds_deg(a1)
     lo3, hi3 = arm.alpha3_bounds_deg(a1, a2)
-    return np.array([arm.alpha1[0] - a1, a1 - arm.alpha1[1], lo2 - a2, a2 - hi2, lo3 - a3,
-                     a3 - hi3, arm.alpha4[0] - a4, a4 - arm.alpha4[1]])
+    return np.stack([arm.alpha1[0] - a1, a1 - arm.alpha1[1], lo2 - a2, a2 - hi2, lo3 - a3,
+                     a3 - hi3, arm.alpha4[0] - a4, a4 - arm.alpha4[1]], axis=-1)
 
 
 def arm_violation_deg(alpha_deg, arm: ArmLimits = RECORDED_ARM_LIMITS) -> float:

@@ -48,6 +48,7 @@ from scipy.spatial.transform import Rotation
 from hrc_drake.human.limits import (
     ARM_OFFSETS,
     RHO,
+    arm_violations_deg,
     check_configuration,
 )
 from hrc_drake.human.model import HumanModel
@@ -58,7 +59,9 @@ BASE_PARAMETERS = {"unicycle": 8, "omnidirectional": 3}
 SWING_STEP = np.radians(5.0)
 """The largest rotation between two points of a swing at which its arm is checked."""
 POLE_GAP = np.radians(5.0)
-"""How near a2 = +-90 deg (the shoulder's singular pose) a swing may come."""
+"""How near a2 = +-90 deg (the shoulder's singular pose) a swing may come: near it a1 and
+a3 move by up to about ``SWING_STEP / sin(POLE_GAP)`` (1 rad) between two checked points,
+well under the pi between the two branches of the angles, so the reading follows one."""
 
 _ARM_PARAMETERS = 5  # a1..a4, then straight line (<= 1/2) or swing
 _BODY_PARAMETERS = 1 + 2 * _ARM_PARAMETERS  # rho, then both arms
@@ -100,16 +103,23 @@ def _shoulder_angles(euler: np.ndarray, mirror: float, previous: np.ndarray) -> 
     return np.where(nearer[:, None], branches[0], branches[1])
 
 
-def _inside(arm_deg: np.ndarray, arm) -> np.ndarray:
-    """Whether each arm (n, 4) (deg) lies within ``arm``'s limits (to 1e-7 deg)."""
-    a1, a2, a3, a4 = arm_deg.T
-    lo2, hi2 = arm.alpha2_bounds_deg(a1)
-    lo3, hi3 = arm.alpha3_bounds_deg(a1, a2)
-    tolerance = 1e-7
-    return ((arm.alpha1[0] - tolerance <= a1) & (a1 <= arm.alpha1[1] + tolerance)
-            & (lo2 - tolerance <= a2) & (a2 <= hi2 + tolerance)
-            & (lo3 - tolerance <= a3) & (a3 <= hi3 + tolerance)
-            & (arm.alpha4[0] - tolerance <= a4) & (a4 <= arm.alpha4[1] + tolerance))
+def _pole_distance(initial: Rotation, turn: np.ndarray) -> np.ndarray:
+    """The least angle (n,) between the humerus and the torso's forward axis (either way)
+    along each swing: the shoulder turning from ``initial`` at a constant body-frame rate by
+    rotation vectors ``turn`` (n, 3). Exact: the humerus turns about one fixed axis ``k``,
+    so its forward component is ``A cos t + B sin t + C`` over the turned angle t."""
+    humerus = initial.apply([0.0, 0.0, -1.0])
+    angle = np.linalg.norm(turn, axis=1)
+    axis = initial.apply(turn / np.where(angle > 0.0, angle, 1.0)[:, None])
+    along = axis[:, 0] * (axis @ humerus)
+    cosine, sine = humerus[0] - along, np.cross(axis, humerus)[:, 0]
+    turned = [np.zeros_like(angle), angle]
+    for peak in (np.arctan2(sine, cosine), np.arctan2(-sine, -cosine)):
+        peak = np.mod(peak, 2.0 * np.pi)
+        turned.append(np.where(peak <= angle, peak, 0.0))
+    forward = np.max([np.abs(cosine * np.cos(t) + sine * np.sin(t) + along) for t in turned],
+                     axis=0)
+    return np.arccos(np.clip(forward, -1.0, 1.0))
 
 
 def _quadratic_minimum(m0, mh, m1):
@@ -237,9 +247,8 @@ class MotionSpace:
         initial = Rotation.from_euler(
             "XYZ", [-mirror * start[0], -start[1], mirror * start[2]])
         angles = np.broadcast_to(start[:3], (u.shape[0], 3))
-        kept = np.ones(u.shape[0], dtype=bool)
         if u.shape[0] == 0:
-            return np.empty((0, 4)), kept
+            return np.empty((0, 4)), np.ones(0, dtype=bool)
         largest = np.hypot(max(rates[offset], rates[offset + 1]), rates[offset + 2]) * self.horizon
         checks = max(1, int(np.ceil(largest / SWING_STEP)))  # the same for every batch
         fractions = np.arange(1, checks + 1) / checks
@@ -248,11 +257,12 @@ class MotionSpace:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)  # gimbal lock: any split of a1/a3 serves
             euler = along.as_euler("XYZ").reshape(checks, u.shape[0], 3)
+        kept = _pole_distance(initial, turn) >= POLE_GAP
         for fraction, read in zip(fractions, euler, strict=True):
             angles = _shoulder_angles(read, mirror, angles)
             elbow = start[3] + fraction * (np.radians(a4_deg) - start[3])
-            kept &= _inside(np.degrees(np.column_stack([angles, elbow])), arm)
-            kept &= np.abs(np.cos(angles[:, 1])) >= np.sin(POLE_GAP)
+            arm_deg = np.degrees(np.column_stack([angles, elbow]))
+            kept &= arm_violations_deg(arm_deg, arm).max(axis=1) <= 1e-7
         return np.degrees(np.column_stack([angles, np.radians(a4_deg)])), kept
 
     def _base(self, p: np.ndarray, u: np.ndarray) -> np.ndarray:
